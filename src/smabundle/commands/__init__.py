@@ -1,0 +1,1 @@
+"""Sub-commands of the ``smabundle`` CLI, one module each (see ``smabundle.cli``)."""
