@@ -124,6 +124,12 @@ class WireParams:
                 f"wire.martensite_finish_C={self.martensite_finish_C!r} must be below "
                 f"wire.martensite_start_C={self.martensite_start_C!r}"
             )
+        if self.martensite_finish_C > self.austenite_start_C:
+            raise ParameterError(
+                f"wire.martensite_finish_C={self.martensite_finish_C!r} must not exceed "
+                f"wire.austenite_start_C={self.austenite_start_C!r} (the cooling branch must "
+                f"lie left of the heating branch)"
+            )
         if self.martensite_start_C > self.austenite_finish_C:
             raise ParameterError(
                 f"wire.martensite_start_C={self.martensite_start_C!r} must not exceed "
@@ -314,12 +320,22 @@ class SpreadParams:
     resistance_rel_std: float = 0.0
     heat_transfer_rel_std: float = 0.0
     transformation_temp_std_K: float = 0.0
+    # extra single-phase heat capacity per wire (end plates, crimps), as a fraction of the
+    # wire's own single-phase heat capacity: mean and relative spread
+    extra_heat_capacity_fraction: float = 0.0
+    extra_heat_capacity_rel_std: float = 0.0
     seed: int = 0
 
     def __post_init__(self) -> None:
         s = "spread"
         _check_int(s, "groups", self.groups)
-        for name in ("resistance_rel_std", "heat_transfer_rel_std", "transformation_temp_std_K"):
+        for name in (
+            "resistance_rel_std",
+            "heat_transfer_rel_std",
+            "transformation_temp_std_K",
+            "extra_heat_capacity_fraction",
+            "extra_heat_capacity_rel_std",
+        ):
             _check_nonnegative(s, name, getattr(self, name))
         _check_int(s, "seed", self.seed, minimum=0)
 

@@ -1,0 +1,478 @@
+"""The bundle: ``G`` wire groups sharing one load, packed into float64 arrays.
+
+A bundle is ``G = config.spread.groups`` wire groups (G = 1: the paper's
+homogeneous bundle of 48 wires). Each group has its own per-wire resistance,
+convective conductance, heat capacity, latent heat and transformation
+temperatures, and a wire count (``48 // G``, the first ``48 % G`` groups one more).
+All wires share the plates, hence the load displacement.
+
+Electrical rule: the bundle voltage ``V`` is across ``sets_in_parallel`` sets of
+``wires_in_series`` wires; every wire is taken to see ``V_w = V / wires_in_series``
+(exact for identical wires; with a spread it is the rule that each series string
+holds one wire of every kind in the same proportion). A wire of group g takes
+``V_w^2 / R_g`` (Eq. 2) and ``V_w / R_g``; the bundle current is
+``sum_g n_g V_w / R_g / wires_in_series`` = power / V.
+
+:func:`pack` builds the arrays once; :func:`bundle_substep` advances one sample
+by one physics step in place; the output functions are compiled too. The
+scalar physics are in :mod:`~smabundle.plant.thermal`,
+:mod:`~smabundle.plant.phase` and :mod:`~smabundle.plant.mechanics`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numba
+import numpy as np
+
+from ..errors import ParameterError
+from ..params import Config
+from .mechanics import load_step, wire_force_N
+from .phase import initial_fraction, stress_shift_K
+from .thermal import latent_heat_J, thermal_step
+
+# ----------------------------------------------------------------- column indices
+#: per-group columns of ``PackedBundle.groups`` (one row per group, values per wire)
+G_COUNT = 0  # wires in the group
+G_RESISTANCE = 1  # wire resistance (ohm)
+G_CONDUCTANCE = 2  # h * Aa of one wire (W/K)
+G_HEAT_CAPACITY = 3  # single-phase heat capacity of one wire incl. extra (J/K)
+G_LATENT = 4  # latent heat of one wire's full transformation (J)
+G_AS = 5  # austenite start (C), unstressed
+G_AF = 6  # austenite finish (C)
+G_MS = 7  # martensite start (C)
+G_MF = 8  # martensite finish (C)
+G_FRACTION0 = 9  # austenite fraction at rest at ambient
+N_GROUP_COLUMNS = 10
+
+#: entries of ``PackedBundle.body`` (the load and the shared wire mechanics)
+B_MASS = 0  # payload (kg)
+B_GRAVITY = 1  # (m/s^2)
+B_DAMPING = 2  # viscous damping (N s/m)
+B_COULOMB = 3  # Coulomb friction (N)
+B_LENGTH = 4  # L0 (m)
+B_MAX_STRAIN = 5  # H
+B_AREA = 6  # wire cross-section A (m^2)
+B_E_AUSTENITE = 7  # (Pa)
+B_E_MARTENSITE = 8  # (Pa)
+B_REST_STRAIN = 9  # total wire strain at rest eps0 (Eq. 32, 35)
+B_AMBIENT = 10  # T_inf (C)
+B_SERIES = 11  # wires in series per set
+B_WIRE_COUNT = 12  # total wires
+B_CC_AUSTENITE = 13  # Clausius-Clapeyron slope (Pa/K), 0 = no shift
+B_CC_MARTENSITE = 14
+N_BODY = 15
+
+#: entries of the output vector filled by :func:`bundle_outputs`
+O_DISPLACEMENT = 0  # m, upward positive
+O_VELOCITY = 1  # m/s
+O_FORCE = 2  # N, reaction on the load cell (total wire tension)
+O_TEMPERATURE = 3  # C, wire-count-weighted mean
+O_FRACTION = 4  # wire-count-weighted mean austenite fraction
+O_CURRENT = 5  # A
+O_POWER = 6  # W
+N_OUTPUTS = 7
+
+#: entries of the mechanical state vector
+M_POSITION = 0
+M_VELOCITY = 1
+
+
+class PackedBundle(NamedTuple):
+    """Parameters of a bundle as float64 arrays, built once by :func:`pack`.
+
+    Attributes
+    ----------
+    groups : ndarray, shape (G, N_GROUP_COLUMNS)
+        Per-group, per-wire parameters (columns ``G_*``).
+    body : ndarray, shape (N_BODY,)
+        Load and shared wire mechanics (entries ``B_*``).
+    """
+
+    groups: np.ndarray
+    body: np.ndarray
+
+
+# ------------------------------------------------------------------------ packing
+
+
+def _stratified_normal(rng: np.random.Generator, n: int) -> np.ndarray:
+    """``n`` standard-normal quantiles at (i + 1/2)/n in random order (0 when n = 1)."""
+    from scipy.special import ndtri
+
+    z = ndtri((np.arange(n) + 0.5) / n)
+    return rng.permutation(z)
+
+
+def group_counts(wire_count: int, groups: int) -> np.ndarray:
+    """Wires per group: ``wire_count // groups``, the first ``wire_count % groups`` one more."""
+    if groups > wire_count:
+        raise ParameterError(
+            f"spread.groups={groups} must not exceed bundle.wire_count={wire_count}"
+        )
+    base, extra = divmod(wire_count, groups)
+    return np.array([base + (1 if i < extra else 0) for i in range(groups)], dtype=np.float64)
+
+
+def _rest_strain(load_N: float, counts, area_m2, fractions, max_strain, e_a, e_m) -> float:
+    """Total strain ``eps0`` with ``sum_g n_g F_w(eps0) = m g`` (Eq. 35).
+
+    The total force is piecewise linear and increasing in ``eps0``; groups become
+    taut at ``H (1 - xi_g)`` in increasing order, so the root is found exactly.
+    """
+    k = counts * area_m2 * (e_m + fractions * (e_a - e_m))  # N per unit strain
+    threshold = max_strain * (1.0 - fractions)  # strain at which a group becomes taut
+    order = np.argsort(threshold, kind="stable")
+    k_sum = 0.0
+    kt_sum = 0.0
+    eps0 = float(threshold[order[0]])
+    for j, g in enumerate(order):
+        k_sum += k[g]
+        kt_sum += k[g] * threshold[g]
+        eps0 = (load_N + kt_sum) / k_sum
+        if j + 1 == len(order) or eps0 <= threshold[order[j + 1]]:
+            break
+    return float(eps0)
+
+
+def pack(config: Config) -> PackedBundle:
+    """Pack a configuration into the arrays of the compiled bundle physics.
+
+    The spread of ``config.spread`` is drawn reproducibly (seeded) as a
+    stratified normal sample: group g gets the normal quantile at
+    ``(i + 1/2) / G`` of a per-quantity random permutation, so that ``G`` groups
+    cover the distribution evenly; with zero spread every group is identical.
+
+    * resistance ``R_g = R exp(s_R z)``, convection ``h_g = h exp(s_h z)``
+      (log-normal, median the nominal value);
+    * transformation temperatures all shifted by ``s_T z`` (K);
+    * extra single-phase heat capacity ``f C_wire exp(s_C z)``.
+
+    Parameters
+    ----------
+    config : Config
+        The resolved configuration.
+
+    Returns
+    -------
+    PackedBundle
+    """
+    w, b, sp = config.wire, config.bundle, config.spread
+    G = sp.groups
+    counts = group_counts(b.wire_count, G)
+    rng = np.random.default_rng(sp.seed)
+    z_r, z_h, z_t, z_c = (_stratified_normal(rng, G) for _ in range(4))
+
+    if b.resistance_ohm > 0:
+        r_wire = b.resistance_ohm * b.sets_in_parallel / b.wires_in_series
+    else:
+        r_wire = w.resistance_ohm
+    c_wire = w.mass_kg * w.specific_heat_J_per_kgK
+    band = w.austenite_finish_C - w.austenite_start_C
+
+    groups = np.empty((G, N_GROUP_COLUMNS), dtype=np.float64)
+    groups[:, G_COUNT] = counts
+    groups[:, G_RESISTANCE] = r_wire * np.exp(sp.resistance_rel_std * z_r)
+    groups[:, G_CONDUCTANCE] = (
+        config.thermal.heat_transfer_W_per_m2K * w.surface_m2 * np.exp(sp.heat_transfer_rel_std * z_h)
+    )
+    groups[:, G_HEAT_CAPACITY] = c_wire + sp.extra_heat_capacity_fraction * c_wire * np.exp(
+        sp.extra_heat_capacity_rel_std * z_c
+    )
+    groups[:, G_LATENT] = latent_heat_J(
+        w.mass_kg, w.specific_heat_J_per_kgK, w.specific_heat_transforming_J_per_kgK, band
+    )
+    dt = sp.transformation_temp_std_K * z_t
+    groups[:, G_AS] = w.austenite_start_C + dt
+    groups[:, G_AF] = w.austenite_finish_C + dt
+    groups[:, G_MS] = w.martensite_start_C + dt
+    groups[:, G_MF] = w.martensite_finish_C + dt
+
+    load_N = config.load.mass_kg * config.load.gravity_m_per_s2
+    rest_stress = load_N / (b.wire_count * w.cross_section_m2)  # homogeneous estimate
+    shift_m = stress_shift_K(rest_stress, w.cc_slope_martensite_Pa_per_K)
+    amb = config.thermal.ambient_C
+    groups[:, G_FRACTION0] = [
+        initial_fraction(amb, groups[i, G_MS] + shift_m, groups[i, G_MF] + shift_m) for i in range(G)
+    ]
+
+    body = np.empty(N_BODY, dtype=np.float64)
+    body[B_MASS] = config.load.mass_kg
+    body[B_GRAVITY] = config.load.gravity_m_per_s2
+    body[B_DAMPING] = config.load.damping_N_s_per_m
+    body[B_COULOMB] = config.load.coulomb_friction_N
+    body[B_LENGTH] = w.length_m
+    body[B_MAX_STRAIN] = w.max_transformation_strain
+    body[B_AREA] = w.cross_section_m2
+    body[B_E_AUSTENITE] = w.youngs_austenite_Pa
+    body[B_E_MARTENSITE] = w.youngs_martensite_Pa
+    body[B_REST_STRAIN] = _rest_strain(
+        load_N, counts, w.cross_section_m2, groups[:, G_FRACTION0], w.max_transformation_strain,
+        w.youngs_austenite_Pa, w.youngs_martensite_Pa,
+    )
+    body[B_AMBIENT] = amb
+    body[B_SERIES] = b.wires_in_series
+    body[B_WIRE_COUNT] = b.wire_count
+    body[B_CC_AUSTENITE] = w.cc_slope_austenite_Pa_per_K
+    body[B_CC_MARTENSITE] = w.cc_slope_martensite_Pa_per_K
+    return PackedBundle(groups=groups, body=body)
+
+
+def rest_state(packed: PackedBundle):
+    """New state arrays at rest at ambient: ``(temperature_C, fraction, mech)``.
+
+    ``temperature_C`` and ``fraction`` have one entry per group; ``mech`` is
+    ``[position_m, velocity_m_per_s]`` (entries ``M_*``), both 0.
+    """
+    G = packed.groups.shape[0]
+    temperature = np.full(G, packed.body[B_AMBIENT], dtype=np.float64)
+    fraction = packed.groups[:, G_FRACTION0].copy()
+    mech = np.zeros(2, dtype=np.float64)
+    return temperature, fraction, mech
+
+
+# ----------------------------------------------------------------- compiled physics
+
+
+@numba.njit(cache=True)
+def group_wire_force_N(displacement_m, fraction, body):
+    """Tension of one wire with austenite fraction ``fraction`` (N), Eq. (13)."""
+    return wire_force_N(
+        displacement_m, fraction, body[B_REST_STRAIN], body[B_LENGTH], body[B_MAX_STRAIN],
+        body[B_AREA], body[B_E_AUSTENITE], body[B_E_MARTENSITE],
+    )
+
+
+@numba.njit(cache=True)
+def total_wire_force_N(fraction, displacement_m, groups, body):
+    """Total wire tension on the load ``F_t`` (N), Eq. (30)-(31): the load-cell reading."""
+    total = 0.0
+    for g in range(groups.shape[0]):
+        total += groups[g, G_COUNT] * group_wire_force_N(displacement_m, fraction[g], body)
+    return total
+
+
+@numba.njit(cache=True)
+def bundle_power_W(voltage_V, groups, body):
+    """Electrical power into the bundle (W): ``sum_g n_g V_w^2 / R_g``, ``V_w = V / n_series``."""
+    vw = voltage_V / body[B_SERIES]
+    total = 0.0
+    for g in range(groups.shape[0]):
+        total += groups[g, G_COUNT] * vw * vw / groups[g, G_RESISTANCE]
+    return total
+
+
+@numba.njit(cache=True)
+def bundle_current_A(voltage_V, groups, body):
+    """Bundle current (A): ``sum_g n_g (V_w / R_g) / n_series`` (= power / V)."""
+    vw = voltage_V / body[B_SERIES]
+    total = 0.0
+    for g in range(groups.shape[0]):
+        total += groups[g, G_COUNT] * vw / groups[g, G_RESISTANCE]
+    return total / body[B_SERIES]
+
+
+@numba.njit(cache=True)
+def bundle_substep(temperature_C, fraction, mech, voltage_V, groups, body, dt_s):
+    """Advance one sample of the bundle by one physics step, in place.
+
+    Thermal and phase first (Eq. 2, 4-5; transformation temperatures shifted by
+    the wire stress at the start of the step), then the load (Eq. 13, 30-31)
+    with the new fractions.
+
+    Parameters
+    ----------
+    temperature_C, fraction : ndarray, shape (G,)
+        Per-group wire temperature (C) and austenite fraction; updated.
+    mech : ndarray, shape (2,)
+        ``[position_m, velocity_m_per_s]`` of the load; updated.
+    voltage_V : float
+        Bundle voltage during the step (V).
+    groups, body : ndarray
+        From :func:`pack`.
+    dt_s : float
+        Physics step (s).
+    """
+    x = mech[M_POSITION]
+    vw = voltage_V / body[B_SERIES]
+    area = body[B_AREA]
+    amb = body[B_AMBIENT]
+    cc_a = body[B_CC_AUSTENITE]
+    cc_m = body[B_CC_MARTENSITE]
+    force = 0.0
+    for g in range(groups.shape[0]):
+        stress = group_wire_force_N(x, fraction[g], body) / area
+        sa = stress_shift_K(stress, cc_a)
+        sm = stress_shift_K(stress, cc_m)
+        power = vw * vw / groups[g, G_RESISTANCE]  # Eq. (2), Pe = V^2 / R
+        t_new, xi_new = thermal_step(
+            temperature_C[g], fraction[g], power, groups[g, G_CONDUCTANCE],
+            groups[g, G_HEAT_CAPACITY], groups[g, G_LATENT], amb,
+            groups[g, G_AS] + sa, groups[g, G_AF] + sa, groups[g, G_MS] + sm, groups[g, G_MF] + sm,
+            dt_s,
+        )
+        temperature_C[g] = t_new
+        fraction[g] = xi_new
+        force += groups[g, G_COUNT] * group_wire_force_N(x, xi_new, body)  # Eq. (30)
+    x1, v1 = load_step(
+        x, mech[M_VELOCITY], force, body[B_MASS], body[B_GRAVITY], body[B_DAMPING],
+        body[B_COULOMB], dt_s,
+    )  # Eq. (31)
+    mech[M_POSITION] = x1
+    mech[M_VELOCITY] = v1
+
+
+@numba.njit(cache=True)
+def run_substeps(temperature_C, fraction, mech, voltage_V, groups, body, dt_s, n):
+    """``n`` calls of :func:`bundle_substep` at constant voltage."""
+    for _ in range(n):
+        bundle_substep(temperature_C, fraction, mech, voltage_V, groups, body, dt_s)
+
+
+@numba.njit(cache=True)
+def bundle_outputs(temperature_C, fraction, mech, voltage_V, groups, body, out):
+    """Fill ``out`` (entries ``O_*``) with the measurable outputs of one sample.
+
+    Displacement (m, upward positive, 0 at rest), velocity (m/s), reaction force
+    on the load cell (N, the total wire tension), wire-count-weighted mean
+    temperature (C) and austenite fraction, current (A) and power (W) at
+    ``voltage_V``.
+    """
+    x = mech[M_POSITION]
+    n_total = 0.0
+    t_sum = 0.0
+    xi_sum = 0.0
+    for g in range(groups.shape[0]):
+        n = groups[g, G_COUNT]
+        n_total += n
+        t_sum += n * temperature_C[g]
+        xi_sum += n * fraction[g]
+    out[O_DISPLACEMENT] = x
+    out[O_VELOCITY] = mech[M_VELOCITY]
+    out[O_FORCE] = total_wire_force_N(fraction, x, groups, body)
+    out[O_TEMPERATURE] = t_sum / n_total
+    out[O_FRACTION] = xi_sum / n_total
+    out[O_CURRENT] = bundle_current_A(voltage_V, groups, body)
+    out[O_POWER] = bundle_power_W(voltage_V, groups, body)
+
+
+# ------------------------------------------------------------------------- checks
+
+
+def check_voltage(voltage_V: float, limit_V: float, name: str = "voltage_V") -> float:
+    """Refuse a bundle voltage that is not a finite number in ``[0, limit_V]``."""
+    if isinstance(voltage_V, bool) or not isinstance(voltage_V, (int, float, np.floating, np.integer)):
+        raise ParameterError(f"{name}={voltage_V!r} must be a number of volts")
+    v = float(voltage_V)
+    if not math.isfinite(v) or v < 0.0 or v > limit_V:
+        raise ParameterError(
+            f"{name}={voltage_V!r} must be within the rig's command range 0..{limit_V:g} V "
+            f"(rig.voltage_limit_V)"
+        )
+    return v
+
+
+def whole_steps(duration_s: float, step_s: float, name: str = "duration_s",
+                what: str = "physics substeps") -> int:
+    """The number of steps in ``duration_s``; refuse a non-positive or fractional count."""
+    if isinstance(duration_s, bool) or not isinstance(duration_s, (int, float, np.floating, np.integer)):
+        raise ParameterError(f"{name}={duration_s!r} must be a number of seconds")
+    d = float(duration_s)
+    if not math.isfinite(d) or d <= 0.0:
+        raise ParameterError(f"{name}={duration_s!r} must be a positive, finite number of seconds")
+    n = round(d / step_s)
+    if n < 1 or abs(n * step_s - d) > 1e-9 * max(d, step_s):
+        raise ParameterError(
+            f"{name}={duration_s!r} must be a whole number of {what} ({step_s:.6g} s each)"
+        )
+    return int(n)
+
+
+# -------------------------------------------------------------------------- Plant
+
+
+@dataclass(frozen=True)
+class PlantOutputs:
+    """What the sensors of the rig would see (SI)."""
+
+    displacement_m: float
+    force_N: float
+    temperature_C: float
+    austenite_fraction: float
+    current_A: float
+    power_W: float
+    velocity_m_per_s: float
+
+
+class Plant:
+    """The nonlinear bundle as a small stateful object (the simulated rig's plant).
+
+    Parameters
+    ----------
+    config : Config
+        The resolved configuration; packed once here.
+
+    Examples
+    --------
+    >>> from smabundle.params import PAPER
+    >>> plant = Plant(PAPER)
+    >>> plant.advance(0.0, PAPER.sim.control_period_s)
+    >>> round(plant.outputs().force_N / PAPER.load.gravity_m_per_s2, 2)
+    4.99
+    """
+
+    def __init__(self, config: Config) -> None:
+        self.config = config
+        self.packed = pack(config)
+        self.dt_s = config.sim.substep_s
+        self._limit_V = config.rig.voltage_limit_V
+        self.temperature_C, self.fraction, self.mech = rest_state(self.packed)
+        self._rest = rest_state(self.packed)
+        self._out = np.zeros(N_OUTPUTS, dtype=np.float64)
+        self.voltage_V = 0.0
+        self.time_s = 0.0
+        self._steps = 0
+
+    def reset(self) -> None:
+        """Back to rest at ambient, 0 V, t = 0."""
+        self.temperature_C[:] = self._rest[0]
+        self.fraction[:] = self._rest[1]
+        self.mech[:] = self._rest[2]
+        self.voltage_V = 0.0
+        self._steps = 0
+        self.time_s = 0.0
+
+    def advance(self, voltage_V: float, duration_s: float) -> None:
+        """Hold ``voltage_V`` for ``duration_s`` (a whole number of physics substeps).
+
+        Raises
+        ------
+        ParameterError
+            A voltage outside 0..``rig.voltage_limit_V`` or NaN; a duration that is
+            not a positive whole number of substeps.
+        """
+        v = check_voltage(voltage_V, self._limit_V)
+        n = whole_steps(duration_s, self.dt_s)
+        run_substeps(self.temperature_C, self.fraction, self.mech, v, self.packed.groups,
+                     self.packed.body, self.dt_s, n)
+        self.voltage_V = v
+        self._steps += n
+        self.time_s = self._steps * self.dt_s
+
+    def outputs(self) -> PlantOutputs:
+        """Outputs now (current and power at the last applied voltage)."""
+        bundle_outputs(self.temperature_C, self.fraction, self.mech, self.voltage_V,
+                       self.packed.groups, self.packed.body, self._out)
+        o = self._out
+        return PlantOutputs(
+            displacement_m=float(o[O_DISPLACEMENT]),
+            force_N=float(o[O_FORCE]),
+            temperature_C=float(o[O_TEMPERATURE]),
+            austenite_fraction=float(o[O_FRACTION]),
+            current_A=float(o[O_CURRENT]),
+            power_W=float(o[O_POWER]),
+            velocity_m_per_s=float(o[O_VELOCITY]),
+        )
