@@ -263,6 +263,7 @@ class SensorParams:
     position_linearity_fraction: float = 0.00361  # +-0.361 % of full scale
     position_noise_m: float = 2e-6  # 1-sigma white noise
     adc_bits: int = 0  # 0 = no quantization
+    position_rest_reading_m: float = 0.002  # transducer reading at rest (tared away), lets a sag below rest be seen
     load_cell_range_N: float = 445.0
     load_cell_accuracy_N: float = 0.445
     shunt_ohm: float = 0.001  # 1 mV/A
@@ -278,6 +279,7 @@ class SensorParams:
         for name in (
             "position_linearity_fraction",
             "position_noise_m",
+            "position_rest_reading_m",
             "load_cell_accuracy_N",
             "current_noise_A",
         ):
