@@ -1,0 +1,83 @@
+"""Clocks for the real-time loop: the monotonic wall clock and a fake one for tests.
+
+A clock has ``now() -> float`` (seconds, monotonic, arbitrary origin) and
+``wait_until(deadline_s) -> float`` (returns ``now()`` on return, never before the
+deadline). The loop is written against this pair only, so tests run it on
+:class:`FakeClock` in microseconds of CPU and never sleep.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Callable, Protocol
+
+from ..errors import ConfigError
+
+
+class Clock(Protocol):
+    def now(self) -> float: ...
+
+    def wait_until(self, deadline_s: float) -> float: ...
+
+
+class MonotonicClock:
+    """``time.perf_counter`` (CLOCK_MONOTONIC on Linux) with a sleep-then-spin wait.
+
+    ``wait_until`` sleeps until ``spin_s`` before the deadline (the OS wakes a sleeper
+    late by tens of microseconds, more under load), then spins on the clock to the
+    deadline. ``spin_s`` trades CPU for jitter; 0 sleeps only.
+
+    Parameters
+    ----------
+    spin_s : float
+        Length of the final busy wait, s (default 0.5 ms).
+    """
+
+    def __init__(self, spin_s: float = 5e-4) -> None:
+        if not 0.0 <= spin_s <= 0.1:
+            raise ConfigError(f"spin_s={spin_s!r} must be in [0, 0.1] s")
+        self.spin_s = float(spin_s)
+        self._sleep = time.sleep
+        self._now = time.perf_counter
+
+    def now(self) -> float:
+        return self._now()
+
+    def wait_until(self, deadline_s: float) -> float:
+        now = self._now
+        t = now()
+        remaining = deadline_s - t - self.spin_s
+        if remaining > 0.0:
+            self._sleep(remaining)
+        t = now()
+        while t < deadline_s:
+            t = now()
+        return t
+
+
+class FakeClock:
+    """A clock that only moves when told to: ``wait_until`` jumps to the deadline.
+
+    ``advance(dt_s)`` moves time forward (a test uses it to play compute time or
+    I/O latency); ``on_wait`` is called with the deadline before every jump and may
+    return an extra lateness in seconds (to inject wake-up jitter).
+    """
+
+    def __init__(self, start_s: float = 0.0, on_wait: Callable[[float], float] | None = None) -> None:
+        self._t = float(start_s)
+        self.on_wait = on_wait
+        self.waits = 0
+
+    def now(self) -> float:
+        return self._t
+
+    def advance(self, dt_s: float) -> None:
+        if dt_s < 0:
+            raise ValueError(f"dt_s={dt_s!r} must be >= 0")
+        self._t += dt_s
+
+    def wait_until(self, deadline_s: float) -> float:
+        self.waits += 1
+        late = self.on_wait(deadline_s) if self.on_wait is not None else 0.0
+        self._t = max(self._t, deadline_s + late)
+        return self._t
