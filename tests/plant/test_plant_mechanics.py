@@ -129,3 +129,17 @@ def test_tension_only():
     body = pack(PAPER).body
     slack = body[B_REST_STRAIN] * W.length_m + 1e-3  # load lifted above the wire length
     assert wire_force_N(slack, 0.0, body[B_REST_STRAIN], W.length_m, 0.05, A1, 75e9, 28e9) == 0.0
+
+
+def test_coulomb_friction_sticks_and_slips():
+    # net force 3 N below 5 N friction: the load sticks; above it, it slips with F - Fc
+    m, dt = 4.99, 1e-4
+    x, v = load_step(0.0, 0.0, m * 9.81 + 3.0, m, 9.81, 0.0, 5.0, dt)
+    assert (x, v) == (0.0, 0.0)
+    x, v = load_step(0.0, 0.0, m * 9.81 + 8.0, m, 9.81, 0.0, 5.0, dt)
+    assert v == pytest.approx(dt * 3.0 / m, rel=1e-9)
+    x, v = load_step(0.0, 0.0, m * 9.81 - 8.0, m, 9.81, 10.0, 5.0, dt)
+    assert v == pytest.approx(-dt * 3.0 / (m + 10.0 * dt), rel=1e-9)
+    plant = Plant(resolve_config(sets=["load.coulomb_friction_N=2"]))
+    plant.advance(30.0, 4.0)
+    assert plant.outputs().displacement_m == pytest.approx(0.015644, abs=1e-4)
