@@ -40,12 +40,15 @@ class PIDGains:
                 raise ParameterError(f"pid.{name}={value!r} must be a finite number >= 0")
 
 
-#: Gains tuned on the simulated 1 mm step of the ``paper`` configuration, see
-#: :func:`smabundle.experiments.tuning.tune_pid` for the procedure (a grid over
-#: kp, ki minimising the ITAE of the 1 mm step, 10 s, noise on, with the
-#: overshoot kept below 10 %). Re-run ``python -m smabundle.experiments.tuning``
-#: after a change of the plant model.
-TUNED_PAPER_GAINS = PIDGains(kp_V_per_mm=60.0, ki_V_per_mm_s=30.0, kd_V_s_per_mm=0.0)
+#: Gains tuned on the simulated 1 mm step of the ``paper`` configuration by
+#: :func:`smabundle.experiments.tuning.tune_pid`: a 21 x 21 logarithmic grid,
+#: kp 1-300 V/mm, ki 1-3000 V/(mm s), kd = 0, keeping the smallest ITAE of the
+#: 10 s step (noise on) with overshoot <= 10 % and steady-state error <= 2 %.
+#: Found on 2026-12-13 with the homogeneous bundle (spread.groups = 1):
+#: kp = 30.64, ki = 405.4 -> ITAE 0.0999 mm s^2, overshoot 1.5 %, sse +0.06 %,
+#: rise 0.082 s. Re-run ``python -m smabundle.experiments.tuning`` after a
+#: change of the plant model and update these numbers.
+TUNED_PAPER_GAINS = PIDGains(kp_V_per_mm=30.64, ki_V_per_mm_s=405.4, kd_V_s_per_mm=0.0)
 
 
 class PID:
