@@ -276,12 +276,45 @@ def bundle_current_A(voltage_V, groups, body):
 
 
 @numba.njit(cache=True)
+def group_step(temperature_C, fraction, displacement_m, wire_voltage_V, resistance_ohm,
+               conductance_W_per_K, heat_capacity_J_per_K, latent_J, as_C, af_C, ms_C, mf_C,
+               ambient_C, cc_austenite_Pa_per_K, cc_martensite_Pa_per_K, rest_strain, length_m,
+               max_strain, area_m2, youngs_austenite_Pa, youngs_martensite_Pa, dt_s):
+    """One physics step of one wire group at a fixed load position (scalars only).
+
+    The shared composition of the scalar physics for :func:`bundle_substep` and
+    for batch engines: the stress at the start of the step shifts the
+    transformation temperatures (Clausius-Clapeyron), the wire takes
+    ``V_w^2 / R`` (Eq. 2), :func:`~smabundle.plant.thermal.thermal_step` advances
+    temperature and fraction (Eq. 2, 4-5), and the wire tension is evaluated
+    with the new fraction (Eq. 13).
+
+    Returns
+    -------
+    (float, float, float)
+        New temperature (C), new austenite fraction, tension of one wire (N).
+    """
+    stress = wire_force_N(displacement_m, fraction, rest_strain, length_m, max_strain, area_m2,
+                          youngs_austenite_Pa, youngs_martensite_Pa) / area_m2
+    sa = stress_shift_K(stress, cc_austenite_Pa_per_K)
+    sm = stress_shift_K(stress, cc_martensite_Pa_per_K)
+    power = wire_voltage_V * wire_voltage_V / resistance_ohm  # Eq. (2), Pe = V^2 / R
+    t_new, xi_new = thermal_step(
+        temperature_C, fraction, power, conductance_W_per_K, heat_capacity_J_per_K, latent_J,
+        ambient_C, as_C + sa, af_C + sa, ms_C + sm, mf_C + sm, dt_s,
+    )
+    force = wire_force_N(displacement_m, xi_new, rest_strain, length_m, max_strain, area_m2,
+                         youngs_austenite_Pa, youngs_martensite_Pa)  # Eq. (13)
+    return t_new, xi_new, force
+
+
+@numba.njit(cache=True)
 def bundle_substep(temperature_C, fraction, mech, voltage_V, groups, body, dt_s):
     """Advance one sample of the bundle by one physics step, in place.
 
     Thermal and phase first (Eq. 2, 4-5; transformation temperatures shifted by
     the wire stress at the start of the step), then the load (Eq. 13, 30-31)
-    with the new fractions.
+    with the new fractions; see :func:`group_step`.
 
     Parameters
     ----------
@@ -298,25 +331,19 @@ def bundle_substep(temperature_C, fraction, mech, voltage_V, groups, body, dt_s)
     """
     x = mech[M_POSITION]
     vw = voltage_V / body[B_SERIES]
-    area = body[B_AREA]
-    amb = body[B_AMBIENT]
-    cc_a = body[B_CC_AUSTENITE]
-    cc_m = body[B_CC_MARTENSITE]
     force = 0.0
     for g in range(groups.shape[0]):
-        stress = group_wire_force_N(x, fraction[g], body) / area
-        sa = stress_shift_K(stress, cc_a)
-        sm = stress_shift_K(stress, cc_m)
-        power = vw * vw / groups[g, G_RESISTANCE]  # Eq. (2), Pe = V^2 / R
-        t_new, xi_new = thermal_step(
-            temperature_C[g], fraction[g], power, groups[g, G_CONDUCTANCE],
-            groups[g, G_HEAT_CAPACITY], groups[g, G_LATENT], amb,
-            groups[g, G_AS] + sa, groups[g, G_AF] + sa, groups[g, G_MS] + sm, groups[g, G_MF] + sm,
-            dt_s,
+        t_new, xi_new, f_wire = group_step(
+            temperature_C[g], fraction[g], x, vw, groups[g, G_RESISTANCE],
+            groups[g, G_CONDUCTANCE], groups[g, G_HEAT_CAPACITY], groups[g, G_LATENT],
+            groups[g, G_AS], groups[g, G_AF], groups[g, G_MS], groups[g, G_MF],
+            body[B_AMBIENT], body[B_CC_AUSTENITE], body[B_CC_MARTENSITE], body[B_REST_STRAIN],
+            body[B_LENGTH], body[B_MAX_STRAIN], body[B_AREA], body[B_E_AUSTENITE],
+            body[B_E_MARTENSITE], dt_s,
         )
         temperature_C[g] = t_new
         fraction[g] = xi_new
-        force += groups[g, G_COUNT] * group_wire_force_N(x, xi_new, body)  # Eq. (30)
+        force += groups[g, G_COUNT] * f_wire  # Eq. (30)
     x1, v1 = load_step(
         x, mech[M_VELOCITY], force, body[B_MASS], body[B_GRAVITY], body[B_DAMPING],
         body[B_COULOMB], dt_s,
