@@ -101,13 +101,15 @@ def test_reference_function_and_array():
     seen = []
 
     class Spy(PController):
+        def reset(self):  # the loop warms the controller up with one step, then resets it
+            seen.clear()
+
         def step(self, position_m, reference_m):
             seen.append(reference_m)
             return 0.0
 
     run_loop(FakeRig(clock), Spy(), lambda t: 1e-3 * (t >= 0.02), clock=clock, rate_hz=100, duration_s=0.05)
     assert seen == [0.0, 0.0, 1e-3, 1e-3, 1e-3]
-    seen.clear()
     run_loop(FakeRig(clock), Spy(), [1e-3, 2e-3], clock=clock, rate_hz=100, duration_s=0.04)
     assert seen == [1e-3, 2e-3, 2e-3, 2e-3]
 

@@ -81,3 +81,25 @@ class FakeClock:
         late = self.on_wait(deadline_s) if self.on_wait is not None else 0.0
         self._t = max(self._t, deadline_s + late)
         return self._t
+
+
+def set_realtime_priority(priority: int) -> str:
+    """Ask the OS to run this process under ``SCHED_FIFO`` at ``priority`` (1-99; 0: leave it).
+
+    Returns a description of the policy in force, for the log. Without the privilege
+    (``CAP_SYS_NICE``), or on a system without ``SCHED_FIFO``, the process keeps its normal
+    policy and the description says why; the loop still runs, with more wake-up jitter.
+    """
+    import os
+
+    if not isinstance(priority, int) or not 0 <= priority <= 99:
+        raise ConfigError(f"--rt-priority {priority!r} must be a whole number in 0..99")
+    if priority == 0:
+        return "normal (not requested)"
+    if not hasattr(os, "sched_setscheduler"):
+        return "normal (SCHED_FIFO not available on this system)"
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+    except OSError as exc:
+        return f"normal (SCHED_FIFO {priority} refused: {exc.strerror})"
+    return f"SCHED_FIFO {priority}"

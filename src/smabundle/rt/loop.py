@@ -137,7 +137,7 @@ class RunResult:
 
 
 class _Identity:
-    def reset(self) -> None:
+    def reset(self, value: float = 0.0) -> None:
         pass
 
     def step(self, x: float) -> float:
@@ -192,7 +192,8 @@ def run_loop(
         Opened by this function and always closed on return.
     controller
         ``reset()`` and ``step(position_m, reference_m) -> bundle_voltage_V``; an
-        ``estimate_m`` attribute, if present, is logged after each step.
+        ``estimate_m`` attribute (or ``estimation_error_mm``, measured minus estimated
+        output), if present, gives the logged output estimate after each step.
     reference : callable or array
         Reference displacement, m: a function of time since start (s) or per-tick values.
     clock
@@ -230,11 +231,15 @@ def run_loop(
     ref = reference_samples(reference, n, period_s)
     monitor = SafetyMonitor(limits or SafetyLimits())
     f_pos, f_force, f_cur = filters if filters is not None else (_Identity(), _Identity(), _Identity())
+    # warm up (first calls load compiled code), then start from rest
     for f in (f_pos, f_force, f_cur):
+        f.step(0.0)
         f.reset()
+    controller.step(0.0, float(ref[0]))
     controller.reset()
     use_filtered = feedback == "filtered"
-    has_estimate = hasattr(controller, "estimate_m")
+    # estimate of the output: ``estimate_m``, or the fed position minus ``estimation_error_mm``
+    est_mode = 1 if hasattr(controller, "estimate_m") else (2 if hasattr(controller, "estimation_error_mm") else 0)
 
     period_error = np.full(n, math.nan)
     compute = np.full(n, math.nan)
@@ -246,6 +251,7 @@ def run_loop(
     fault: Fault | None = None
     nan = math.nan
 
+    n_run = n
     guard = SignalGuard() if handle_signals else None
     gc_was_enabled = gc.isenabled()
     gc.collect()
@@ -253,8 +259,14 @@ def run_loop(
     try:
         if guard is not None:
             guard.__enter__()
-        backend.open()
-        backend.write(0.0)
+        try:
+            backend.open()
+            backend.write(0.0)
+        except FaultError as exc:  # no rig, or it does not answer: nothing ran
+            fault = Fault.make(exc.kind, exc.message, 0, 0.0, **exc.values)
+            if log is not None:
+                log.fault(fault)
+            n_run = 0
         now = clock.now
         t0 = now() + period_s  # first deadline: one period after open
         k = 0
@@ -262,7 +274,7 @@ def run_loop(
         check = monitor.check
         clamp = monitor.clamp
         append = log.append if log is not None else None
-        while k < n:
+        while k < n_run:
             deadline = t0 + k * period_s
             t_wake = clock.wait_until(deadline)
             t_s = k * period_s
@@ -279,6 +291,10 @@ def run_loop(
                 if bad is not None:
                     raise FaultError(bad[0], bad[1], **bad[2])
                 t_c = now()
+                if k == 0:  # filters start in the steady state of the first readings
+                    f_pos.reset(sample.position_m)
+                    f_force.reset(sample.force_N)
+                    f_cur.reset(sample.current_A)
                 pos_f = f_pos.step(sample.position_m)
                 force_f = f_force.step(sample.force_N)
                 cur_f = f_cur.step(sample.current_A)
@@ -289,8 +305,10 @@ def run_loop(
                 u = clamp(req)
                 if u is None:
                     raise FaultError("controller", f"controller asked for {req!r} V")
-                if has_estimate:
+                if est_mode == 1:
                     est = controller.estimate_m
+                elif est_mode == 2:
+                    est = (pos_f if use_filtered else sample.position_m) - 1e-3 * controller.estimation_error_mm
                 t_w = now()
                 backend.write(u)
             except FaultError as exc:
@@ -361,15 +379,17 @@ def run_loop(
                 gc.enable()
     timing = TimingReport.from_arrays(period_error, compute, busy, overruns, worst_run, rate_hz)
     if log is not None:
-        log.end(
-            {
-                "ticks": executed,
-                "deadlines": n,
-                "clamped": monitor.clamped,
-                "fault": fault.kind if fault is not None else None,
-                "timing": timing.to_dict(),
-            }
-        )
+        summary = {
+            "ticks": executed,
+            "deadlines": n,
+            "clamped": monitor.clamped,
+            "fault": fault.kind if fault is not None else None,
+            "timing": timing.to_dict(),
+        }
+        counters = getattr(backend, "counters", None)
+        if counters is not None:
+            summary["link"] = counters()
+        log.end(summary)
     return RunResult(ticks=executed, fault=fault, timing=timing, clamped=monitor.clamped)
 
 
@@ -381,3 +401,18 @@ def _row(k, t_s, r, sample, pos_f, force_f, cur_f, est, req, u, pe, cp, bs, over
     else:
         p, f, c, stale = sample.position_m, sample.force_N, sample.current_A, int(sample.stale)
     return (k, t_s, r, p, f, c, pos_f, force_f, cur_f, est, req, u, pe, cp, bs, over, stale)
+
+
+def config_at_rate(config, rate_hz: float):
+    """``config`` with the control rate set to ``rate_hz`` and the physics substep kept.
+
+    The number of substeps per period becomes ``round(period / substep)`` (at least 1), so
+    the simulated rig integrates at (nearly) the same physics step at any loop rate.
+    """
+    from dataclasses import replace
+
+    rate_hz = check_rate(rate_hz)
+    if rate_hz == config.sim.control_rate_Hz:
+        return config
+    substeps = max(1, int(round((1.0 / rate_hz) / config.sim.substep_s)))
+    return replace(config, sim=replace(config.sim, control_rate_Hz=rate_hz, substeps=substeps))

@@ -6,8 +6,9 @@ Policy (``docs/rig-protocol.md``, "Safety policy"):
   a fault (``controller``);
 * the raw bundle current must stay within ``rig.max_current_per_wire_A`` x
   ``bundle.sets_in_parallel`` (400 mA x 8 = 3.2 A) (``overcurrent``);
-* the raw position must stay inside the transducer range ``[0, sensors.position_range_m]``
-  (0-38.1 mm) widened by ``position_margin_m`` (``position_range``);
+* the raw (tared) position must stay inside the transducer's range (0-38.1 mm, rest at
+  2 mm) less a margin, so a reading pegged at an end of the transducer faults
+  (``position_range``);
 * every sensor must be finite (``sensor_nan``), inside its physical range (``sensor_range``)
   and not stuck: bit-identical raw values for ``stuck_ticks`` ticks in a row (``sensor_stuck``);
 * the backend raises :class:`FaultError` for link faults: ``timeout``, ``checksum`` (a burst of
@@ -106,10 +107,11 @@ class SafetyLimits:
         Upper clamp of the bundle voltage command, V (0 is the lower clamp).
     max_current_A : float
         Largest allowed raw bundle current, A.
-    position_range_m : float
-        Transducer full scale, m; readings outside ``[-margin, range + margin]`` fault.
-    position_margin_m : float
-        Tolerance on both ends of the transducer range (noise at rest), m.
+    position_min_m, position_max_m : float
+        Window of the (tared) position reading, m. The transducer reads 0-38.1 mm with
+        rest at ``sensors.position_rest_reading_m`` (2 mm, tared to 0), so the window of
+        the paper's rig is ``[-2 mm + margin, 36.1 mm - margin]``; a reading pegged at
+        either end of the transducer is outside it.
     force_range_N : float
         Load cell full scale; ``|force| > force_range_N`` faults, N.
     current_min_A : float
@@ -120,19 +122,23 @@ class SafetyLimits:
 
     voltage_limit_V: float = 30.0
     max_current_A: float = 3.2
-    position_range_m: float = 0.0381
-    position_margin_m: float = 0.000381
+    position_min_m: float = -0.0018
+    position_max_m: float = 0.0359
     force_range_N: float = 445.0
     current_min_A: float = -0.1
     stuck_ticks: int = 100
 
     def __post_init__(self) -> None:
-        for name in ("voltage_limit_V", "max_current_A", "position_range_m", "force_range_N"):
+        for name in ("voltage_limit_V", "max_current_A", "force_range_N"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise ConfigError(f"safety {name}={v!r} must be a positive number")
-        if not (math.isfinite(self.position_margin_m) and self.position_margin_m >= 0):
-            raise ConfigError(f"safety position_margin_m={self.position_margin_m!r} must be >= 0")
+        if not (math.isfinite(self.position_min_m) and math.isfinite(self.position_max_m)
+                and self.position_min_m < self.position_max_m):
+            raise ConfigError(
+                f"safety position window [{self.position_min_m!r}, {self.position_max_m!r}] m "
+                "must be finite and non-empty"
+            )
         if not isinstance(self.stuck_ticks, int) or self.stuck_ticks < 0:
             raise ConfigError(f"safety stuck_ticks={self.stuck_ticks!r} must be a whole number >= 0")
 
@@ -141,15 +147,21 @@ class SafetyLimits:
         """Limits of the paper's rig (Section 4) from a :class:`~smabundle.params.Config`.
 
         ``stuck_s`` (s) is converted to ticks at ``rate_hz``; 0 disables stuck detection.
+        The position window keeps a margin of 0.5 % of full scale inside the transducer's
+        ends (more than its +-0.361 % linearity error plus 4 sigma of noise), so that a
+        reading clipped at either end faults.
         """
+        s = config.sensors
+        fs = s.position_range_m
+        margin = max(0.005 * fs, 1.1 * s.position_linearity_fraction * fs + 4 * s.position_noise_m)
         if not (math.isfinite(stuck_s) and stuck_s >= 0):
             raise ConfigError(f"stuck_s={stuck_s!r} must be >= 0 s")
         return cls(
             voltage_limit_V=config.rig.voltage_limit_V,
             max_current_A=config.rig.max_current_per_wire_A * config.bundle.sets_in_parallel,
-            position_range_m=config.sensors.position_range_m,
-            position_margin_m=0.01 * config.sensors.position_range_m,
-            force_range_N=config.sensors.load_cell_range_N,
+            position_min_m=-s.position_rest_reading_m + margin,
+            position_max_m=fs - s.position_rest_reading_m - margin,
+            force_range_N=s.load_cell_range_N,
             stuck_ticks=int(round(stuck_s * rate_hz)),
         )
 
@@ -203,11 +215,11 @@ class SafetyMonitor:
                 f"current_A reads {current_A:.3f} A, below {lim.current_min_A:.3f} A",
                 {"current_A": current_A},
             )
-        if not -lim.position_margin_m <= position_m <= lim.position_range_m + lim.position_margin_m:
+        if not lim.position_min_m <= position_m <= lim.position_max_m:
             return (
                 "position_range",
-                f"position {position_m * 1e3:.3f} mm outside the transducer range "
-                f"0-{lim.position_range_m * 1e3:.1f} mm",
+                f"position {position_m * 1e3:.3f} mm outside the transducer window "
+                f"{lim.position_min_m * 1e3:.2f}..{lim.position_max_m * 1e3:.2f} mm",
                 {"position_m": position_m},
             )
         if abs(force_N) > lim.force_range_N:
