@@ -114,7 +114,7 @@ def targets() -> list[Target]:
     for c, name, sse in (("lqr", "LQR", 10.0), ("h2", "H2", 4.0)):
         out += [
             Target("Fig. 3", "1 mm step: rise time 0.1 -> 0.9 mm", c, "0.53 s", "+-20 %", _rise(c)),
-            Target("Fig. 3", "1 mm step: steady-state error", c, f"within {sse:g} %", f"|e| <= {sse:g} %",
+            Target("Fig. 3", "1 mm step: steady-state error", c, f"within {sse:g} %", f"+-{sse:g} %",
                    _sse(c, sse)),
             Target("Fig. 4", "voltage at motion start", c, "30 V (saturated)", "peak = 30 V", _peak(c)),
             Target("Fig. 4", "voltage to hold 1 mm", c, "about 15 V", "12-18 V", _hold(c)),
