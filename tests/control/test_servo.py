@@ -88,6 +88,7 @@ def test_estimation_error_small(paper_design):
     servo.step(0.0, 0.0)
     servo.step(0.001e-3, 0.0)
     assert abs(servo.estimation_error_mm) < 1e-4
+    assert servo.estimate_m == pytest.approx(0.001e-3 - servo.estimation_error_mm * 1e-3, rel=1e-9, abs=1e-15)
 
 
 def test_refuses_dd(paper_design):

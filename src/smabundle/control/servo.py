@@ -147,6 +147,11 @@ class ObserverServo:
         return float(self.state[2 * self.n + kernels.SERVO_S_EST_ERROR])
 
     @property
+    def estimate_m(self) -> float:
+        """Estimated displacement of the last tick, m: ``Cd xhat - C T'`` (Eq. 39)."""
+        return float(self.state[2 * self.n + kernels.SERVO_S_Y_HAT]) * 1e-3
+
+    @property
     def u_applied(self) -> float:
         """The design input actually applied at the last tick, ``command**2`` (V^2)."""
         return float(self.state[2 * self.n + kernels.SERVO_S_U_APPLIED])
