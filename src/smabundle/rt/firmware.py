@@ -199,6 +199,7 @@ class RigFirmware:
         self.watchdog_trips = 0
         self.closed = False
         self.applied_log: list[tuple[float, float]] = []  # (rig time, volts) of every change
+        self.command_log: list[tuple[int, float]] = []  # (seq, volts) of every command received
         self._t0 = clock()
         self._last_cmd_t = None
         self._drop_left = 0
@@ -308,6 +309,7 @@ class RigFirmware:
             self.rig.advance_to(now)
             self._set_voltage(now, v)
             self.commands += 1
+            self.command_log.append((frame.seq, v))
             self.last_command_seq = frame.seq
             self._last_cmd_t = now
             self.status &= ~(pr.Status.WATCHDOG | pr.Status.NO_COMMAND_YET)

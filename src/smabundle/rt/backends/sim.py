@@ -86,8 +86,9 @@ class SimRig:
         """Advance the plant, holding the applied voltage, up to clock time ``t_s``."""
         elapsed = t_s - self._t_s + self._carry_s
         self._t_s = t_s
-        n = int(elapsed / self.dt_s) if elapsed > 0 else 0
-        self._carry_s = elapsed - n * self.dt_s if elapsed > 0 else 0.0
+        # whole substeps; a hair of float rounding (1e-6 substep) does not cost a substep
+        n = int(elapsed / self.dt_s + 1e-6) if elapsed > 0 else 0
+        self._carry_s = max(elapsed - n * self.dt_s, 0.0) if elapsed > 0 else 0.0
         chunk = max(1, int(_MAX_CHUNK_S / self.dt_s))
         while n > 0:
             m = min(n, chunk)
