@@ -5,7 +5,7 @@ import importlib
 
 import pytest
 
-MODULES = ["riccati", "lqr", "kalman", "h2", "servo"]
+MODULES = ["riccati", "lqr", "kalman", "h2", "servo", "calibration"]
 
 
 @pytest.mark.parametrize("name", MODULES)
