@@ -191,3 +191,30 @@ def test_named_errors():
     d = controller_design("lqr")
     with pytest.raises(DesignError, match=r"y_d_mm=\[1.0, 2.0\] must be 1 finite value"):
         d.servo([1.0, 2.0])
+
+
+def test_the_rejected_readings_of_docs_reproduction():
+    """docs/reproduction.md, readings 1-3: the alternatives miss the gains or leave Table 1."""
+    from scipy.optimize import brentq
+
+    from smabundle.design import dlqr_output
+    from smabundle.linear import design_model, discretize
+
+    cal = PAPER_CALIBRATION
+
+    def K_of(R, input_gain):
+        m = design_model(PAPER, output_gain_mm_per_K=cal.output_gain_mm_per_K,
+                         h_W_per_m2K=cal.h_W_per_m2K, resistance_ohm=R, input_gain=input_gain)
+        dm = discretize(m, 0.005)
+        return dlqr_output(dm.Ad, dm.Bd, dm.Cd, dm.Dd, 50.0, 0.1).K[0, 0] - K_LQR
+
+    # 1. B with Ka (not Ka^2): the printed K needs R = 1.04 or 28.9 ohm, outside 10-13
+    lo, hi = brentq(K_of, 0.5, 5.0, args=(10.0,)), brentq(K_of, 13.0, 100.0, args=(10.0,))
+    assert lo == pytest.approx(1.039, abs=1e-3) and hi == pytest.approx(28.88, abs=1e-2)
+    # ... while with Ka^2 the in-range root is the stored R
+    assert brentq(K_of, 5.0, 30.0, args=(100.0,)) == pytest.approx(cal.resistance_ohm, rel=1e-9)
+    # 2. c = 235: the same Ad needs h = 108.9 * 235 / 2695 = 9.5, below Table 1's 80
+    assert cal.h_W_per_m2K * 235.0 / 2695.0 == pytest.approx(9.494, abs=1e-3)
+    # 3. Q = 50 on the state instead of the output
+    _, dm = discrete_model("paper")
+    assert dlqr(dm.Ad, dm.Bd, 50.0, 0.1).K[0, 0] == pytest.approx(19.775, abs=1e-3)
