@@ -86,3 +86,21 @@ def test_bad_arguments(paper_design):
         simulate(PAPER, servo, "step:1", plant="lumped")
     with pytest.raises(ParameterError, match="duration_s"):
         simulate(PAPER, servo, "step:1", duration_s=-1)
+
+
+@pytest.mark.parametrize("method", ["lqr", "h2"])
+def test_design_library_servo_on_its_model(method, paper_design):
+    """make_controller uses design.calibration; the servo has no error on that design's model."""
+    from smabundle.control import make_controller
+    from smabundle.design.calibration import controller_design
+
+    d = controller_design(method, "paper", PAPER)
+    servo = make_controller(method, PAPER)
+    assert servo.design.K[0, 0] == pytest.approx(d.K[0, 0], rel=1e-12)
+    # the published-number fixture of these tests is the same model (to the rounding of Ad, Cd)
+    assert d.Bd[0, 0] == pytest.approx(paper_design.Bd[0, 0], rel=1e-3)
+    assert d.Cd[0, 0] == pytest.approx(paper_design.Cd[0, 0], rel=1e-4)
+    r = simulate(PAPER, servo, "staircase:5", plant="linear", noise=False)
+    y_mm = r["position_m"] * 1e3
+    for i, level in enumerate([0.0, 2.0, 4.0, 2.0, 0.0]):
+        assert y_mm[(i + 1) * 1000 - 1] == pytest.approx(level, abs=1e-9)
