@@ -92,3 +92,36 @@ def test_sim_backend_reproduces_the_compiled_closed_loop(tmp_path, controller):
     np.testing.assert_allclose(run["force_filt_N"], sim["force_measured_N"], rtol=1e-8)
     np.testing.assert_allclose(run["current_filt_A"], sim["current_measured_A"], rtol=1e-8, atol=1e-12)
     assert run["command_V"].max() > 25.0  # the step drove the bundle hard (a real comparison)
+
+
+def test_report_of_a_run_log_gives_the_simulation_metrics(tmp_path):
+    """`smabundle report` on a (noise-free, fake-clock) rig log = the metrics of `simulate`."""
+    from smabundle.cli import main
+    from smabundle.control import make_controller
+    from smabundle.experiments.paper import result_metrics
+    from smabundle.rt.log import to_result
+    from smabundle.sim.closed_loop import simulate
+    from smabundle.sim.filters import ButterworthFilter
+    from smabundle.sim.references import parse_reference
+
+    ref = parse_reference("staircase:2")
+    duration = 10.0
+    clock = FakeClock()
+    meta = {"controller": "pid", "reference": ref.spec, "reference_kind": ref.kind, "period_s": 0.005,
+            "plateaus": [list(p) for p in ref.plateaus(duration)], "feedback": "filtered"}
+    log = TickLog(tmp_path / "run.log", meta)
+    run_loop(SimBackend(PAPER, clock, noise=False), make_controller("pid", PAPER), ref.sample_m(duration, 0.005),
+             clock=clock, rate_hz=200, duration_s=duration, log=log,
+             limits=SafetyLimits.from_config(PAPER, 200, stuck_s=0),
+             filters=[ButterworthFilter.from_config(PAPER) for _ in range(3)])
+    log.close()
+    ours = result_metrics(to_result(read_log(tmp_path / "run.log")))
+    sim = result_metrics(simulate(PAPER, "pid", ref, duration, noise=False))
+    for key in ("rms_error_mm", "peak_voltage_V", "force_min_kg", "force_max_kg", "descent_voltage_min_V"):
+        assert ours[key] == pytest.approx(sim[key], rel=1e-6, abs=1e-9), key
+    assert ours["energy_J"] == pytest.approx(sim["energy_J"], rel=1e-3)  # V x filtered current vs model power
+    for a, b in zip(ours["plateaus"], sim["plateaus"]):
+        assert a["error_mm"] == pytest.approx(b["error_mm"], abs=1e-9)
+    assert main(["report", str(tmp_path / "run.log"), "--out", str(tmp_path / "rep")]) == 0
+    assert (tmp_path / "rep" / "staircase.png").stat().st_size > 10_000
+    assert (tmp_path / "rep" / "metrics.json").exists()

@@ -231,3 +231,60 @@ def read_log(path) -> RunLog:
     table = np.array(good, dtype=float).reshape(len(good), width) if good else np.zeros((0, width))
     data = {name: table[:, i] for i, name in enumerate(header)}
     return RunLog(meta=meta, data=data, fault=fault, end=end, truncated=truncated, notes=notes)
+
+
+def to_result(run: RunLog):
+    """A run log as a :class:`~smabundle.sim.result.SimResult`, for the simulation's metrics
+    and figures (``smabundle report``).
+
+    A rig measures what the simulation traces only partly: ``position_m`` and ``force_N``
+    (true values in a simulation) are the raw readings, the temperature and the austenite
+    fraction are NaN, the power is the command voltage times the current read at the next
+    tick (the current that voltage drove), and the
+    estimation error is the fed position minus the controller's output estimate. The
+    plateaus of the reference are cut at the last logged tick (a run that faulted is
+    reported up to the fault).
+    """
+    from ..sim.result import COLUMNS as SIM_COLUMNS
+    from ..sim.result import SimResult
+
+    d = run.data
+    n = run.ticks
+    if n < 2:
+        raise ConfigError(f"the log has {n} tick(s); a report needs at least 2")
+    period = float(run.meta.get("period_s") or (d["t_s"][1] - d["t_s"][0]))
+    fed = d["position_raw_m"] if run.meta.get("feedback") == "raw" else d["position_filt_m"]
+    # the current a command drives is read at the next tick
+    current_next = np.append(d["current_raw_A"][1:], d["current_raw_A"][-1])
+    cols = {
+        "reference_m": d["reference_m"],
+        "position_m": d["position_raw_m"],
+        "position_measured_m": d["position_filt_m"],
+        "force_N": d["force_raw_N"],
+        "force_measured_N": d["force_filt_N"],
+        "current_measured_A": d["current_filt_A"],
+        "voltage_request_V": d["requested_V"],
+        "voltage_V": d["command_V"],
+        "temperature_C": np.full(n, np.nan),
+        "austenite_fraction": np.full(n, np.nan),
+        "estimation_error_mm": (fed - d["estimate_m"]) * 1e3,
+        "power_W": d["command_V"] * current_next,
+    }
+    traces = np.column_stack([cols[c] for c in SIM_COLUMNS])
+    end_s = float(d["t_s"][-1]) + period
+    plateaus = []
+    for start, stop, level in run.meta.get("plateaus", []):
+        if start < end_s:
+            plateaus.append([float(start), float(min(stop, end_s)), float(level)])
+    if not plateaus:
+        plateaus = [[0.0, end_s, float(d["reference_m"][0] * 1e3)]]
+    meta = {
+        "controller": run.meta.get("controller", "?"),
+        "reference": run.meta.get("reference", "?"),
+        "reference_kind": run.meta.get("reference_kind", "?"),
+        "plateaus": plateaus,
+        "duration_s": end_s,
+        "period_s": period,
+        "source": "rig log",
+    }
+    return SimResult(time_s=np.asarray(d["t_s"], dtype=float), traces=traces, meta=meta)
