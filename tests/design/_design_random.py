@@ -1,7 +1,6 @@
 """Seeded random systems for the design tests (imported by the test modules)."""
 
 import numpy as np
-import pytest
 
 
 def random_system(seed: int, n: int, m: int, q: int | None = None, *, unstable: bool = True):

@@ -108,3 +108,33 @@ def test_unobserved_unstable_mode_is_still_stabilized():
     assert np.max(np.abs(d.poles)) < 1
     # the unseen mode lambda = 2 is mirrored to 1 / 2
     assert np.min(np.abs(d.poles - 0.5)) < 1e-7
+
+
+def test_newton_refinement_on_a_badly_scaled_problem():
+    """scipy's solution leaves a residual ~1e-12 here; the Hewer steps take it to round-off."""
+    from smabundle.design.riccati import _residual
+
+    rng = np.random.default_rng(1)
+    n = 6
+    A = rng.standard_normal((n, n))
+    A /= max(abs(np.linalg.eigvals(A))) / 1.05
+    B = rng.standard_normal((n, 2))
+    Q = np.diag(10.0 ** np.arange(-6, 6, 2))
+    R = np.diag([1e-6, 1e6])
+    raw = _residual(A, B, Q, R, np.zeros((n, 2)), scipy.linalg.solve_discrete_are(A, B, Q, R))[0]
+    sol = dare(A, B, Q, R)
+    assert sol.residual < 1e-14 < raw
+
+
+from hypothesis import given  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+
+@given(a=st.floats(-3, 3), b=st.floats(0.05, 5), q=st.floats(0.01, 100), r=st.floats(0.01, 100))
+def test_scalar_dlqr_property(a, b, q, r):
+    """Any scalar (a, b) with b != 0 is stabilizable: K is the closed form and |a - b K| < 1."""
+    d = dlqr(a, b, q, r)
+    c1 = r * (1 - a**2) - q * b**2
+    X = (-c1 + np.sqrt(c1**2 + 4 * b**2 * q * r)) / (2 * b**2)
+    assert d.X[0, 0] == pytest.approx(X, rel=1e-9)
+    assert abs(a - b * d.K[0, 0]) < 1

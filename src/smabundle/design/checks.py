@@ -13,8 +13,10 @@ from ..errors import DesignError
 
 #: Relative tolerance of the symmetry test, ``max|M - M'| <= SYM_RTOL * max(1, max|M|)``.
 SYM_RTOL = 1e-9
-#: Relative tolerance of the definiteness tests (eigenvalues against ``max(1, ||M||_2)``).
+#: Semidefiniteness: eigenvalues down to ``-DEF_RTOL * max(1, ||M||_2) * n`` count as zero.
 DEF_RTOL = 1e-12
+#: Definiteness: the smallest eigenvalue must exceed ``PD_RTOL * max(1, ||M||_2)`` (100 eps).
+PD_RTOL = 100 * float(np.finfo(float).eps)
 #: Relative tolerance of the PBH rank test (smallest singular value against ``max(1, ||[A B]||_2)``).
 PBH_RTOL = 1e-9
 #: A mode counts as "on the unit circle" when ``| |lambda| - 1 | <= UNIT_CIRCLE_TOL``.
@@ -107,7 +109,7 @@ def positive_definite(name: str, M: np.ndarray) -> np.ndarray:
     M = symmetric(name, M)
     lam = smallest_eigenvalue(M)
     scale = max(1.0, float(np.linalg.norm(M, 2))) if M.size else 1.0
-    if lam <= DEF_RTOL * scale:
+    if lam <= PD_RTOL * scale:
         raise DesignError(f"{name} must be positive definite, found smallest eigenvalue {lam:.6g}")
     return M
 
