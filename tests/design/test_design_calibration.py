@@ -218,3 +218,12 @@ def test_the_rejected_readings_of_docs_reproduction():
     # 3. Q = 50 on the state instead of the output
     _, dm = discrete_model("paper")
     assert dlqr(dm.Ad, dm.Bd, 50.0, 0.1).K[0, 0] == pytest.approx(19.775, abs=1e-3)
+
+
+def test_calibration_validation():
+    with pytest.raises(DesignError, match="calibration 'x': input_weight=0.0 must be a positive number"):
+        replace(PAPER_CALIBRATION, name="x", input_weight=0.0)
+    with pytest.raises(DesignError, match="resistance_ohm=-1.0 must be a positive number or None"):
+        replace(PAPER_CALIBRATION, resistance_ohm=-1.0)
+    with pytest.raises(DesignError, match="heat_capacity='latent' must be 'transforming' or 'single'"):
+        replace(PAPER_CALIBRATION, heat_capacity="latent")

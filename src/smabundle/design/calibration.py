@@ -97,6 +97,23 @@ class Calibration:
     h2_state_weight: float = 0.0
     note: str = ""
 
+    def __post_init__(self) -> None:
+        for name in ("h_W_per_m2K", "resistance_ohm", "output_gain_mm_per_K"):
+            v = getattr(self, name)
+            if v is not None and not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise DesignError(f"calibration {self.name!r}: {name}={v!r} must be a positive number or None")
+        for name in ("output_weight", "input_weight", "process_noise", "measurement_noise"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise DesignError(f"calibration {self.name!r}: {name}={v!r} must be a positive number")
+        v = self.h2_state_weight
+        if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
+            raise DesignError(f"calibration {self.name!r}: h2_state_weight={v!r} must be >= 0")
+        if self.heat_capacity not in ("transforming", "single"):
+            raise DesignError(
+                f"calibration {self.name!r}: heat_capacity={self.heat_capacity!r} must be 'transforming' or 'single'"
+            )
+
 
 # Solved by derive_paper_calibration(PAPER) (python -m smabundle.design.calibration):
 # brentq on h (from the ratio of the two printed L's, Ad = L_H2 / L_LQR), on C (the
