@@ -104,3 +104,20 @@ def test_design_library_servo_on_its_model(method, paper_design):
     y_mm = r["position_m"] * 1e3
     for i, level in enumerate([0.0, 2.0, 4.0, 2.0, 0.0]):
         assert y_mm[(i + 1) * 1000 - 1] == pytest.approx(level, abs=1e-9)
+
+
+def test_filtered_noise_level_at_rest(paper_design):
+    """At rest (0 mm, below As) the controller sees the transducer noise through the filter:
+    std = sigma * sqrt(sum h_k^2), h the Butterworth impulse response (scipy)."""
+    from scipy import signal
+
+    from smabundle.sim.references import Reference
+
+    rest = Reference("csv", "rest", 80.0, ((0.0, 0.0),))
+    r = simulate(PAPER, ObserverServo(paper_design), rest, seed=2)
+    assert np.max(np.abs(r["position_m"])) < 1e-15  # 25 K above ambient holds, far below As
+    sos = signal.butter(2, 25.0, fs=200.0, output="sos")
+    impulse = signal.sosfilt(sos, np.r_[1.0, np.zeros(999)])
+    want = PAPER.sensors.position_noise_m * np.sqrt(np.sum(impulse**2))
+    assert np.std(r["position_measured_m"]) == pytest.approx(want, rel=0.05)
+    assert np.mean(r["position_measured_m"]) == pytest.approx(0.0, abs=want / 10)  # tared
