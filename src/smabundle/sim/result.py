@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import csv
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -80,12 +79,8 @@ class SimResult:
             raise ConfigError(f"output directory {str(d)!r} cannot be created: {exc}") from None
         frame = self.to_frame()
         csv_path = d / f"{stem}.csv"
-        with csv_path.open("w", newline="") as fh:
-            writer = csv.writer(fh)
-            writer.writerow(list(frame))
-            cols = np.column_stack(list(frame.values()))
-            for row in cols:
-                writer.writerow([f"{v:.9g}" for v in row])
+        np.savetxt(csv_path, np.column_stack(list(frame.values())), fmt="%.9g", delimiter=",",
+                   header=",".join(frame), comments="")
         json_path = d / f"{stem}.json"
         json_path.write_text(json.dumps(self.meta, indent=2, sort_keys=True, default=str) + "\n")
         return csv_path, json_path
