@@ -1,0 +1,466 @@
+"""The batch engine: one closed-loop experiment for N parameter samples at once.
+
+The engine runs the loop of :mod:`smabundle.sim.closed_loop` for ``N`` plant
+configurations (samples) in one compiled call, from the same compiled physics:
+per physics substep it calls :func:`smabundle.plant.bundle.group_step` (the
+plant's own scalar composition of one wire group's step) and
+:func:`smabundle.plant.mechanics.load_step` (Eq. 31) for every sample, and per
+control tick :func:`smabundle.plant.bundle.bundle_outputs`, the sensor chain
+(:func:`smabundle.sim.sensors.sensor_tick`), the controller kernel
+(:func:`smabundle.control.kernels.controller_step`) and the amplifier
+(:func:`smabundle.sim.sensors.amplifier_output_V`) exactly as the single run
+does, in the same order, so every sample is bit-identical to
+:func:`smabundle.sim.closed_loop.simulate` of that sample's configuration
+(``tests/test_engine.py``).
+
+Layout: the samples are cut into blocks of at most :data:`BLOCK` samples; a
+block is one contiguous slab with the sample index innermost (``state[g, s]``,
+``groups[g, column, s]``), so the substep loop over the samples of a block has
+no dependency between iterations and the CPU overlaps the samples' serial
+chains of divisions. Blocks run in parallel on all cores (``numba.prange``;
+``numba.set_num_threads`` to limit them).
+
+What is shared by every sample and what is not:
+
+* per sample: the plant (``pack(config_i)``: ``h``, ``R``, ``T_inf``, the wire
+  spread, ...) and the amplifier's supply-current limit (it depends on ``R``);
+* shared: the controller (designed once, on the nominal configuration: a
+  robustness sweep holds a fixed design against the spread of the plant), the
+  sensors and filters, the reference, and the sensor noise (common random
+  numbers: every sample sees the same noise sequence, drawn from ``seed`` as
+  in the single run, so that differences between samples are the parameters').
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, Sequence
+
+import numba
+import numpy as np
+
+from ..control import kernels as ck
+from ..control.factory import make_controller
+from ..errors import ParameterError
+from ..params import Config
+from ..plant import bundle as pb
+from ..plant.mechanics import load_step
+from . import sensors as sn
+from .closed_loop import draw_noise
+from .filters import butterworth_sos, sos_reset, steady_state_zi
+from .references import Reference, parse_reference
+from .result import COL, COLUMNS, SimResult
+
+#: samples per block (sample-innermost slab)
+BLOCK = 32
+
+N_TRACES = len(COLUMNS)
+_T_REF = COL["reference_m"]
+_T_POS = COL["position_m"]
+_T_POS_MEAS = COL["position_measured_m"]
+_T_FORCE = COL["force_N"]
+_T_FORCE_MEAS = COL["force_measured_N"]
+_T_CURRENT = COL["current_measured_A"]
+_T_V_REQ = COL["voltage_request_V"]
+_T_V = COL["voltage_V"]
+_T_TEMP = COL["temperature_C"]
+_T_FRAC = COL["austenite_fraction"]
+_T_EST = COL["estimation_error_mm"]
+_T_POWER = COL["power_W"]
+
+#: the trace columns :func:`smabundle.experiments.paper.result_metrics` reads
+METRIC_COLUMNS = (
+    "reference_m",
+    "position_measured_m",
+    "force_measured_N",
+    "voltage_V",
+    "estimation_error_mm",
+    "power_W",
+)
+
+
+# ------------------------------------------------------------------- kernels
+
+
+@numba.njit(cache=True)
+def block_substeps(temperature, fraction, position, velocity, force, wire_voltage, groups, body, dt_s, substeps):
+    """``substeps`` physics steps of every sample of one block, in place.
+
+    The composition of :func:`smabundle.plant.bundle.bundle_substep` with the
+    sample index innermost: per substep and group, :func:`~smabundle.plant.bundle.group_step`
+    for every sample (same arguments, same order), the wire forces summed per
+    sample over the groups in order (Eq. 30), then :func:`~smabundle.plant.mechanics.load_step`
+    (Eq. 31) for every sample.
+
+    Parameters
+    ----------
+    temperature, fraction : ndarray, shape (G, B)
+        Per-group wire temperature (C) and austenite fraction; updated.
+    position, velocity : ndarray, shape (B,)
+        Load displacement (m) and velocity (m/s) per sample; updated.
+    force : ndarray, shape (B,)
+        Scratch: total wire tension (N).
+    wire_voltage : ndarray, shape (B,)
+        Voltage across one wire during the steps, ``V / wires_in_series`` (V).
+    groups : ndarray, shape (G, N_GROUP_COLUMNS, B)
+    body : ndarray, shape (N_BODY, B)
+    dt_s : float
+        Physics step (s).
+    substeps : int
+    """
+    G = temperature.shape[0]
+    B = temperature.shape[1]
+    for _ in range(substeps):
+        for s in range(B):
+            force[s] = 0.0
+        for g in range(G):
+            for s in range(B):
+                t_new, xi_new, f_wire = pb.group_step(
+                    temperature[g, s], fraction[g, s], position[s], wire_voltage[s],
+                    groups[g, pb.G_RESISTANCE, s], groups[g, pb.G_CONDUCTANCE, s],
+                    groups[g, pb.G_HEAT_CAPACITY, s], groups[g, pb.G_LATENT, s],
+                    groups[g, pb.G_AS, s], groups[g, pb.G_AF, s], groups[g, pb.G_MS, s],
+                    groups[g, pb.G_MF, s], body[pb.B_AMBIENT, s], body[pb.B_CC_AUSTENITE, s],
+                    body[pb.B_CC_MARTENSITE, s], body[pb.B_REST_STRAIN, s], body[pb.B_LENGTH, s],
+                    body[pb.B_MAX_STRAIN, s], body[pb.B_AREA, s], body[pb.B_E_AUSTENITE, s],
+                    body[pb.B_E_MARTENSITE, s], dt_s,
+                )
+                temperature[g, s] = t_new
+                fraction[g, s] = xi_new
+                force[s] += groups[g, pb.G_COUNT, s] * f_wire  # Eq. (30)
+        for s in range(B):
+            x1, v1 = load_step(
+                position[s], velocity[s], force[s], body[pb.B_MASS, s],
+                body[pb.B_GRAVITY, s], body[pb.B_DAMPING, s], body[pb.B_COULOMB, s], dt_s,
+            )  # Eq. (31)
+            position[s] = x1
+            velocity[s] = v1
+
+
+@numba.njit(cache=True)
+def run_block(groups, body, groups_rows, body_rows, amp, temperature, fraction, mech,
+              sp, sos, zi_unit, zi, kind, cparams, cstate, reference_m, noise,
+              substeps, dt_s, slots, traces):
+    """Run one experiment for one block of ``B`` samples; fills ``traces[s, k, :]``.
+
+    Parameters
+    ----------
+    groups : ndarray, shape (G, N_GROUP_COLUMNS, B)
+        Packed wire groups, sample innermost (for the substeps).
+    body : ndarray, shape (N_BODY, B)
+    groups_rows : ndarray, shape (B, G, N_GROUP_COLUMNS)
+        The same, one :func:`~smabundle.plant.bundle.pack` array per sample (for the outputs).
+    body_rows : ndarray, shape (B, N_BODY)
+    amp : ndarray, shape (B, N_AMP_PARAMS)
+        Amplifier parameters per sample.
+    temperature, fraction : ndarray, shape (G, B); mech : ndarray, shape (2, B)
+        Rest state (:func:`~smabundle.plant.bundle.rest_state`), updated.
+    sp, sos, zi_unit : ndarray
+        Shared sensor parameters and filter sections.
+    zi : ndarray, shape (B, N_CHANNELS, sections, 2)
+        Filter states per sample.
+    kind, cparams : int, ndarray
+        Shared controller.
+    cstate : ndarray, shape (B, state size)
+        Controller state per sample; reset here.
+    reference_m : ndarray, shape (n,); noise : ndarray, shape (n, 3)
+        Shared reference and standard normal numbers.
+    substeps : int; dt_s : float
+    slots : ndarray of int64, shape (N_TRACES,)
+        Column of ``traces`` for every trace of :data:`~smabundle.sim.result.COLUMNS`, -1: not kept.
+    traces : ndarray, shape (B, n, kept columns)
+    """
+    n = reference_m.shape[0]
+    B = temperature.shape[1]
+    G = temperature.shape[0]
+    pout = np.zeros(pb.N_OUTPUTS)
+    meas = np.zeros(6)
+    t1 = np.zeros(G)
+    f1 = np.zeros(G)
+    m1 = np.zeros(2)
+    voltage = np.zeros(B)
+    wire_voltage = np.zeros(B)
+    force = np.zeros(B)
+    values = np.zeros(N_TRACES)
+    for s in range(B):
+        ck.controller_reset(kind, cparams, cstate[s])
+    position = mech[pb.M_POSITION]
+    velocity = mech[pb.M_VELOCITY]
+    for k in range(n):
+        for s in range(B):
+            grow = groups_rows[s]
+            brow = body_rows[s]
+            for g in range(G):
+                t1[g] = temperature[g, s]
+                f1[g] = fraction[g, s]
+            m1[0] = mech[0, s]
+            m1[1] = mech[1, s]
+            pb.bundle_outputs(t1, f1, m1, voltage[s], grow, brow, pout)
+            zs = zi[s]
+            if k == 0:  # filters start in the steady state of the first noise-free readings
+                sos_reset(zs[sn.CH_POSITION], zi_unit, sn.measure_position_m(sp, pout[pb.O_DISPLACEMENT], 0.0))
+                sos_reset(zs[sn.CH_FORCE], zi_unit, sn.measure_force_N(sp, pout[pb.O_FORCE], 0.0))
+                sos_reset(zs[sn.CH_CURRENT], zi_unit, sn.measure_current_A(sp, pout[pb.O_CURRENT], 0.0))
+            sn.sensor_tick(sp, sos, zs, pout[pb.O_DISPLACEMENT], pout[pb.O_FORCE], pout[pb.O_CURRENT],
+                           noise[k, 0], noise[k, 1], noise[k, 2], meas)
+            cs = cstate[s]
+            request = ck.controller_step(kind, cparams, cs, meas[3], reference_m[k])
+            v = sn.amplifier_output_V(amp[s], request)
+            voltage[s] = v
+            wire_voltage[s] = v / brow[pb.B_SERIES]
+
+            values[_T_REF] = reference_m[k]
+            values[_T_POS] = pout[pb.O_DISPLACEMENT]
+            values[_T_POS_MEAS] = meas[3]
+            values[_T_FORCE] = pout[pb.O_FORCE]
+            values[_T_FORCE_MEAS] = meas[4]
+            values[_T_CURRENT] = meas[5]
+            values[_T_V_REQ] = request
+            values[_T_V] = v
+            values[_T_TEMP] = pout[pb.O_TEMPERATURE]
+            values[_T_FRAC] = pout[pb.O_FRACTION]
+            values[_T_EST] = ck.controller_estimation_error_mm(kind, cparams, cs)
+            values[_T_POWER] = pb.bundle_power_W(v, grow, brow)
+            row = traces[s, k]
+            for c in range(N_TRACES):
+                j = slots[c]
+                if j >= 0:
+                    row[j] = values[c]
+        block_substeps(temperature, fraction, position, velocity, force, wire_voltage, groups, body, dt_s, substeps)
+
+
+@numba.njit(cache=True, parallel=True)
+def run_blocks(groups, body, groups_rows, body_rows, amp, temperature, fraction, mech,
+               sp, sos, zi_unit, zi, kind, cparams, cstate, reference_m, noise,
+               substeps, dt_s, slots, traces):
+    """:func:`run_block` for every block ``b`` (leading axis of every per-sample array), in parallel."""
+    for b in numba.prange(groups.shape[0]):
+        run_block(groups[b], body[b], groups_rows[b], body_rows[b], amp[b], temperature[b],
+                  fraction[b], mech[b], sp, sos, zi_unit, zi[b], kind, cparams, cstate[b],
+                  reference_m, noise, substeps, dt_s, slots, traces[b])
+
+
+# ------------------------------------------------------------------- Python side
+
+
+def _controller(controller, config: Config):
+    if isinstance(controller, str):
+        return make_controller(controller, config)
+    ts = config.sim.control_period_s
+    if abs(controller.Ts_s - ts) > 1e-12:
+        raise ParameterError(f"controller Ts_s={controller.Ts_s!r} s does not match the control period {ts!r} s")
+    return controller
+
+
+def _check_compatible(base: Config, config: Config, i: int) -> None:
+    """Samples may differ in the plant, not in what the shared parts are built from."""
+    for section in ("sim", "sensors"):
+        if getattr(config, section) != getattr(base, section):
+            raise ParameterError(
+                f"sample {i}: the {section} section differs from sample 0's; a batch shares its "
+                f"{section} settings (vary the plant, the load and the thermal conditions only)"
+            )
+    if config.spread.groups != base.spread.groups:
+        raise ParameterError(
+            f"sample {i}: spread.groups={config.spread.groups} differs from sample 0's "
+            f"{base.spread.groups}; a batch needs one group count"
+        )
+    for name in ("amplifier_gain", "voltage_limit_V"):
+        if getattr(config.rig, name) != getattr(base.rig, name):
+            raise ParameterError(f"sample {i}: rig.{name} differs from sample 0's; the controller is shared")
+
+
+@dataclass
+class BatchPlan:
+    """Everything a batch run needs, packed once (parameters only, no traces).
+
+    Build it with :func:`plan_batch`; run slices of it with :meth:`run`.
+    """
+
+    configs: list
+    controller: Any
+    reference: Reference
+    n_ticks: int
+    period_s: float
+    seed: int
+    noise: bool
+    groups_rows: np.ndarray  # (S, G, N_GROUP_COLUMNS)
+    body_rows: np.ndarray  # (S, N_BODY)
+    amp: np.ndarray  # (S, N_AMP_PARAMS)
+    sp: np.ndarray
+    sos: np.ndarray
+    zi_unit: np.ndarray
+    reference_m: np.ndarray
+    noise_z: np.ndarray
+    substeps: int
+    dt_s: float
+    meta: dict = field(default_factory=dict)
+
+    @property
+    def samples(self) -> int:
+        return self.groups_rows.shape[0]
+
+    def run(self, start: int = 0, stop: int | None = None, columns: Sequence[str] | None = None,
+            block: int = BLOCK) -> np.ndarray:
+        """Run samples ``start:stop``; return their traces, shape (stop - start, n, len(columns)).
+
+        Parameters
+        ----------
+        start, stop : int
+            Sample range (default: all).
+        columns : sequence of str, optional
+            Trace columns to keep (default: all of :data:`~smabundle.sim.result.COLUMNS`).
+        block : int
+            Samples per block (sample-innermost slab); blocks run in parallel.
+        """
+        stop = self.samples if stop is None else stop
+        if not 0 <= start < stop <= self.samples:
+            raise ParameterError(f"sample range {start}:{stop} must lie within 0:{self.samples} and be non-empty")
+        cols = COLUMNS if columns is None else tuple(columns)
+        slots = np.full(N_TRACES, -1, dtype=np.int64)
+        for j, name in enumerate(cols):
+            if name not in COL:
+                raise ParameterError(f"trace column {name!r} is not known; expected one of {', '.join(COLUMNS)}")
+            slots[COL[name]] = j
+        count = stop - start
+        threads = numba.get_num_threads()
+        B = max(1, min(int(block), math.ceil(count / threads)))
+        nb = math.ceil(count / B)
+        idx = np.minimum(np.arange(nb * B) + start, stop - 1)  # pad with copies of the last sample
+        g_rows = self.groups_rows[idx]  # (nb*B, G, C)
+        b_rows = self.body_rows[idx]
+        G = g_rows.shape[1]
+        groups_rows = np.ascontiguousarray(g_rows.reshape(nb, B, G, pb.N_GROUP_COLUMNS))
+        body_rows = np.ascontiguousarray(b_rows.reshape(nb, B, pb.N_BODY))
+        groups = np.ascontiguousarray(groups_rows.transpose(0, 2, 3, 1))  # (nb, G, C, B)
+        body = np.ascontiguousarray(body_rows.transpose(0, 2, 1))  # (nb, N_BODY, B)
+        amp = np.ascontiguousarray(self.amp[idx].reshape(nb, B, sn.N_AMP_PARAMS))
+        temperature = np.ascontiguousarray(np.broadcast_to(body[:, pb.B_AMBIENT, None, :], (nb, G, B)))
+        fraction = np.ascontiguousarray(groups[:, :, pb.G_FRACTION0, :])
+        mech = np.zeros((nb, 2, B))
+        zi = np.zeros((nb, B, sn.N_CHANNELS) + self.zi_unit.shape)
+        cstate = np.zeros((nb, B, self.controller.state.shape[0]))
+        n = self.n_ticks
+        traces = np.zeros((nb, B, n, len(cols)))
+        run_blocks(groups, body, groups_rows, body_rows, amp, temperature, fraction, mech,
+                   self.sp, self.sos, self.zi_unit, zi, int(self.controller.kind),
+                   np.ascontiguousarray(self.controller.params, dtype=np.float64), cstate,
+                   self.reference_m, self.noise_z, self.substeps, self.dt_s, slots, traces)
+        return traces.reshape(nb * B, n, len(cols))[:count]
+
+    @property
+    def time_s(self) -> np.ndarray:
+        return np.arange(self.n_ticks) * self.period_s
+
+    def result(self, traces_row: np.ndarray, i: int, columns: Sequence[str] | None = None) -> SimResult:
+        """A :class:`SimResult` for sample ``i`` from its traces (missing columns are NaN)."""
+        cols = COLUMNS if columns is None else tuple(columns)
+        if cols == COLUMNS:
+            full = np.ascontiguousarray(traces_row)
+        else:
+            full = np.full((self.n_ticks, N_TRACES), np.nan)
+            for j, name in enumerate(cols):
+                full[:, COL[name]] = traces_row[:, j]
+        meta = dict(self.meta)
+        meta["config"] = self.configs[i].to_dict()
+        meta["sample"] = i
+        return SimResult(time_s=self.time_s, traces=full, meta=meta)
+
+
+def plan_batch(
+    configs: Sequence[Config],
+    controller="lqr",
+    reference: str | Reference = "step:1",
+    duration_s: float | None = None,
+    seed: int | None = None,
+    noise: bool = True,
+    design_config: Config | None = None,
+) -> BatchPlan:
+    """Pack ``configs`` (one per sample) for :meth:`BatchPlan.run`.
+
+    Parameters
+    ----------
+    configs : sequence of Config
+        One configuration per sample. They may differ in the plant (wire, bundle,
+        thermal, load, spread values); ``sim``, ``sensors``, ``spread.groups`` and the
+        amplifier gain and voltage limit must be the same.
+    controller : {"lqr", "h2", "pid"} or a controller object
+        Built once, on ``design_config`` (default: ``configs[0]``), and shared.
+    reference, duration_s, seed, noise
+        As for :func:`smabundle.sim.closed_loop.simulate` (the noise is shared).
+    design_config : Config, optional
+        The nominal configuration the controller is designed on.
+
+    Returns
+    -------
+    BatchPlan
+    """
+    configs = list(configs)
+    if not configs:
+        raise ParameterError("a batch needs at least one configuration")
+    base = configs[0]
+    for i, c in enumerate(configs[1:], start=1):
+        _check_compatible(base, c, i)
+    ref = parse_reference(reference) if isinstance(reference, str) else reference
+    duration = ref.default_duration_s if duration_s is None else duration_s
+    if isinstance(duration, bool) or not isinstance(duration, (int, float)) or not math.isfinite(duration) or duration <= 0:
+        raise ParameterError(f"duration_s={duration_s!r} must be a positive number of seconds")
+    ts = base.sim.control_period_s
+    n = int(round(duration / ts))
+    if n < 2:
+        raise ParameterError(f"duration_s={duration!r} must cover at least two control periods of {ts:g} s")
+    seed = base.sensors.seed if seed is None else int(seed)
+    ctrl = _controller(controller, design_config if design_config is not None else base)
+
+    S = len(configs)
+    packed = [pb.pack(c) for c in configs]
+    G = packed[0].groups.shape[0]
+    groups_rows = np.empty((S, G, pb.N_GROUP_COLUMNS))
+    body_rows = np.empty((S, pb.N_BODY))
+    amp = np.empty((S, sn.N_AMP_PARAMS))
+    for i, (c, p) in enumerate(zip(configs, packed)):
+        groups_rows[i] = p.groups
+        body_rows[i] = p.body
+        amp[i] = sn.amplifier_params(c)
+    sos = butterworth_sos(base.sensors.filter_cutoff_Hz, base.sim.control_rate_Hz, base.sensors.filter_order)
+    meta = {
+        "controller": getattr(ctrl, "name", type(ctrl).__name__),
+        "reference": ref.spec,
+        "reference_kind": ref.kind,
+        "plateaus": [list(p) for p in ref.plateaus(n * ts)],
+        "duration_s": n * ts,
+        "period_s": ts,
+        "seed": seed,
+        "noise": bool(noise),
+        "plant": "nonlinear",
+    }
+    return BatchPlan(
+        configs=configs, controller=ctrl, reference=ref, n_ticks=n, period_s=ts, seed=seed,
+        noise=bool(noise), groups_rows=groups_rows, body_rows=body_rows, amp=amp,
+        sp=sn.sensor_params(base, seed, noise), sos=sos, zi_unit=steady_state_zi(sos),
+        reference_m=np.ascontiguousarray(ref.sample_m(n * ts, ts)[:n]),
+        noise_z=draw_noise(n, seed) if noise else np.zeros((n, sn.N_CHANNELS)),
+        substeps=int(base.sim.substeps), dt_s=float(base.sim.substep_s), meta=meta,
+    )
+
+
+def simulate_batch(
+    configs: Sequence[Config],
+    controller="lqr",
+    reference: str | Reference = "step:1",
+    duration_s: float | None = None,
+    seed: int | None = None,
+    noise: bool = True,
+    design_config: Config | None = None,
+) -> list[SimResult]:
+    """Run one experiment for every configuration; one :class:`SimResult` per sample.
+
+    Sample ``i`` equals ``simulate(configs[i], ctrl, reference, duration_s, seed,
+    noise)`` with ``ctrl`` the shared controller (bit for bit). Keeps every trace
+    (``n x 12`` floats per sample); for many samples use :func:`plan_batch` and
+    :meth:`BatchPlan.run` in chunks with the columns you need.
+    """
+    plan = plan_batch(configs, controller, reference, duration_s, seed, noise, design_config)
+    traces = plan.run()
+    return [plan.result(traces[i], i) for i in range(plan.samples)]
