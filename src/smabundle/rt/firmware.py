@@ -26,6 +26,7 @@ from Python), counted in sample requests ``N`` from the start:
 
 from __future__ import annotations
 
+import gc
 import math
 import os
 import select
@@ -232,6 +233,13 @@ class RigFirmware:
         """
         self.rig.reset(self._now())
         last_input = time.monotonic()
+        # nothing cyclic is made per frame: no collector pauses (a full collection of a heap
+        # with numba and scipy loaded takes milliseconds, longer than a 1 kHz period)
+        gc_was_enabled = gc.isenabled()
+        if threading.current_thread() is threading.main_thread():
+            gc.collect()
+            gc.freeze()
+            gc.disable()
         try:
             while not self._stop.is_set():
                 try:
@@ -254,6 +262,8 @@ class RigFirmware:
                 self._watchdog()
         finally:
             self.close()
+            if gc_was_enabled:
+                gc.enable()
         return self.requests
 
     def close(self) -> None:

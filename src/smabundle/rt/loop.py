@@ -244,6 +244,7 @@ def run_loop(
     period_error = np.full(n, math.nan)
     compute = np.full(n, math.nan)
     busy = np.full(n, math.nan)
+    log_time = np.full(n, math.nan)
     overruns = 0
     run_over = 0
     worst_run = 0
@@ -255,6 +256,7 @@ def run_loop(
     guard = SignalGuard() if handle_signals else None
     gc_was_enabled = gc.isenabled()
     gc.collect()
+    gc.freeze()  # startup objects out of the collector's way
     gc.disable()  # no collector pauses inside the loop; nothing cyclic is created per tick
     try:
         if guard is not None:
@@ -341,6 +343,7 @@ def run_loop(
                         t_wake - deadline, t_w - t_c, t_end - t_wake, over, int(sample.stale),
                     )
                 )
+                log_time[k] = now() - t_end
             if on_tick is not None:
                 on_tick(k)
             if over:
@@ -385,6 +388,11 @@ def run_loop(
             "clamped": monitor.clamped,
             "fault": fault.kind if fault is not None else None,
             "timing": timing.to_dict(),
+            "log_write": {
+                "p50_s": _percentile(log_time[np.isfinite(log_time)], 50),
+                "p99_s": _percentile(log_time[np.isfinite(log_time)], 99),
+                "max_s": float(np.nanmax(log_time)) if np.isfinite(log_time).any() else math.nan,
+            },
         }
         counters = getattr(backend, "counters", None)
         if counters is not None:

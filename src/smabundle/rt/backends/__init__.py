@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import importlib
 import importlib.util
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -65,7 +66,10 @@ def _create_serial(arg, ctx: BackendContext) -> Backend:
     opts = ctx.options
     period = 1.0 / ctx.rate_hz
     timeout_s = opts.get("timeout_s") or 0.6 * period
-    return SerialBackend(arg, baud=opts.get("baud", 115200), timeout_s=timeout_s)
+    # a timeout fault after 15 ms without a fresh measurement (at least 3 ticks): far shorter
+    # than the bundle's thermal time constant (about a second), longer than a scheduling hiccup
+    max_missed = max(3, math.ceil(0.015 * ctx.rate_hz - 1e-9))
+    return SerialBackend(arg, baud=opts.get("baud", 115200), timeout_s=timeout_s, max_missed=max_missed)
 
 
 BACKENDS: dict[str, BackendSpec] = {
