@@ -90,6 +90,12 @@ class WireParams:
     youngs_martensite_Pa: float = 28e9
     cc_slope_austenite_Pa_per_K: float = 0.0  # 0 = no stress shift (the paper)
     cc_slope_martensite_Pa_per_K: float = 0.0
+    # shaped branches (plant.phase.branch_knot): a toe below As / Mf and a tail above
+    # Af / Ms over which the given fractions transform; 0 = the paper's linear branches
+    branch_toe_width_K: float = 0.0
+    branch_toe_fraction: float = 0.0
+    branch_tail_width_K: float = 0.0
+    branch_tail_fraction: float = 0.0
 
     def __post_init__(self) -> None:
         s = "wire"
@@ -114,6 +120,21 @@ class WireParams:
         _check_fraction(s, "max_transformation_strain", self.max_transformation_strain, open_low=True)
         _check_nonnegative(s, "cc_slope_austenite_Pa_per_K", self.cc_slope_austenite_Pa_per_K)
         _check_nonnegative(s, "cc_slope_martensite_Pa_per_K", self.cc_slope_martensite_Pa_per_K)
+        for part in ("toe", "tail"):
+            width = getattr(self, f"branch_{part}_width_K")
+            frac = getattr(self, f"branch_{part}_fraction")
+            _check_nonnegative(s, f"branch_{part}_width_K", width)
+            _check_fraction(s, f"branch_{part}_fraction", frac)
+            if (width > 0) != (frac > 0):
+                raise ParameterError(
+                    f"wire.branch_{part}_width_K={width!r} and wire.branch_{part}_fraction={frac!r} "
+                    f"must be both zero or both positive"
+                )
+        if self.branch_toe_fraction + self.branch_tail_fraction >= 1.0:
+            raise ParameterError(
+                f"wire.branch_toe_fraction={self.branch_toe_fraction!r} + wire.branch_tail_fraction="
+                f"{self.branch_tail_fraction!r} must be below 1 (the linear part between As and Af)"
+            )
         if self.austenite_start_C >= self.austenite_finish_C:
             raise ParameterError(
                 f"wire.austenite_start_C={self.austenite_start_C!r} must be below "

@@ -31,7 +31,7 @@ import numpy as np
 from ..errors import ParameterError
 from ..params import Config
 from .mechanics import load_step, wire_force_N
-from .phase import initial_fraction, stress_shift_K
+from .phase import branch_fraction, stress_shift_K
 from .thermal import latent_heat_J, thermal_step
 
 # ----------------------------------------------------------------- column indices
@@ -64,7 +64,11 @@ B_SERIES = 11  # wires in series per set
 B_WIRE_COUNT = 12  # total wires
 B_CC_AUSTENITE = 13  # Clausius-Clapeyron slope (Pa/K), 0 = no shift
 B_CC_MARTENSITE = 14
-N_BODY = 15
+B_TOE_K = 15  # shaped branches (plant.phase.branch_knot): toe width below As / Mf (K), 0 = linear
+B_TOE_FRACTION = 16  # fraction transformed across the toe
+B_TAIL_K = 17  # tail width above Af / Ms (K)
+B_TAIL_FRACTION = 18  # fraction transformed across the tail
+N_BODY = 19
 
 #: entries of the output vector filled by :func:`bundle_outputs`
 O_DISPLACEMENT = 0  # m, upward positive
@@ -196,8 +200,10 @@ def pack(config: Config) -> PackedBundle:
     shift_m = stress_shift_K(rest_stress, w.cc_slope_martensite_Pa_per_K)
     amb = config.thermal.ambient_C
     groups[:, G_FRACTION0] = [
-        initial_fraction(amb, groups[i, G_MS] + shift_m, groups[i, G_MF] + shift_m) for i in range(G)
-    ]
+        branch_fraction(amb, groups[i, G_MF] + shift_m, groups[i, G_MS] + shift_m, w.branch_toe_width_K,
+                        w.branch_toe_fraction, w.branch_tail_width_K, w.branch_tail_fraction)
+        for i in range(G)
+    ]  # on the cooling branch at ambient (Eq. 5; 0 for the paper's linear branches)
 
     body = np.empty(N_BODY, dtype=np.float64)
     body[B_MASS] = config.load.mass_kg
@@ -218,6 +224,10 @@ def pack(config: Config) -> PackedBundle:
     body[B_WIRE_COUNT] = b.wire_count
     body[B_CC_AUSTENITE] = w.cc_slope_austenite_Pa_per_K
     body[B_CC_MARTENSITE] = w.cc_slope_martensite_Pa_per_K
+    body[B_TOE_K] = w.branch_toe_width_K
+    body[B_TOE_FRACTION] = w.branch_toe_fraction
+    body[B_TAIL_K] = w.branch_tail_width_K
+    body[B_TAIL_FRACTION] = w.branch_tail_fraction
     return PackedBundle(groups=groups, body=body)
 
 
@@ -279,7 +289,8 @@ def bundle_current_A(voltage_V, groups, body):
 def group_step(temperature_C, fraction, displacement_m, wire_voltage_V, resistance_ohm,
                conductance_W_per_K, heat_capacity_J_per_K, latent_J, as_C, af_C, ms_C, mf_C,
                ambient_C, cc_austenite_Pa_per_K, cc_martensite_Pa_per_K, rest_strain, length_m,
-               max_strain, area_m2, youngs_austenite_Pa, youngs_martensite_Pa, dt_s):
+               max_strain, area_m2, youngs_austenite_Pa, youngs_martensite_Pa, dt_s,
+               toe_K=0.0, toe_fraction=0.0, tail_K=0.0, tail_fraction=0.0):
     """One physics step of one wire group at a fixed load position (scalars only).
 
     The shared composition of the scalar physics for :func:`bundle_substep` and
@@ -287,7 +298,10 @@ def group_step(temperature_C, fraction, displacement_m, wire_voltage_V, resistan
     transformation temperatures (Clausius-Clapeyron), the wire takes
     ``V_w^2 / R`` (Eq. 2), :func:`~smabundle.plant.thermal.thermal_step` advances
     temperature and fraction (Eq. 2, 4-5), and the wire tension is evaluated
-    with the new fraction (Eq. 13).
+    with the new fraction (Eq. 13). The optional ``toe_K, toe_fraction, tail_K,
+    tail_fraction`` (``body[B_TOE_K:B_TAIL_FRACTION + 1]``) shape the branches
+    (:func:`smabundle.plant.phase.branch_knot`); the defaults 0 are the paper's
+    linear branches.
 
     Returns
     -------
@@ -302,6 +316,7 @@ def group_step(temperature_C, fraction, displacement_m, wire_voltage_V, resistan
     t_new, xi_new = thermal_step(
         temperature_C, fraction, power, conductance_W_per_K, heat_capacity_J_per_K, latent_J,
         ambient_C, as_C + sa, af_C + sa, ms_C + sm, mf_C + sm, dt_s,
+        toe_K, toe_fraction, tail_K, tail_fraction,
     )
     force = wire_force_N(displacement_m, xi_new, rest_strain, length_m, max_strain, area_m2,
                          youngs_austenite_Pa, youngs_martensite_Pa)  # Eq. (13)
@@ -339,7 +354,8 @@ def bundle_substep(temperature_C, fraction, mech, voltage_V, groups, body, dt_s)
             groups[g, G_AS], groups[g, G_AF], groups[g, G_MS], groups[g, G_MF],
             body[B_AMBIENT], body[B_CC_AUSTENITE], body[B_CC_MARTENSITE], body[B_REST_STRAIN],
             body[B_LENGTH], body[B_MAX_STRAIN], body[B_AREA], body[B_E_AUSTENITE],
-            body[B_E_MARTENSITE], dt_s,
+            body[B_E_MARTENSITE], dt_s, body[B_TOE_K], body[B_TOE_FRACTION], body[B_TAIL_K],
+            body[B_TAIL_FRACTION],
         )
         temperature_C[g] = t_new
         fraction[g] = xi_new

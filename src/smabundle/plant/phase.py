@@ -95,3 +95,76 @@ def stress_shift_K(stress_Pa: float, cc_slope_Pa_per_K: float) -> float:
 def initial_fraction(temperature_C: float, ms_C: float, mf_C: float) -> float:
     """Fraction at rest after cooling to ``T`` from above Af (the cooling branch)."""
     return fraction_cooling(temperature_C, ms_C, mf_C)
+
+
+# ----------------------------------------------------------------- shaped branches
+#
+# The paper's branches are linear over the 10 K bands of Table 1. A real Flexinol
+# wire transforms over a much wider range: the isobaric cycles in
+# ``../shared/data/flexinol-isobaric`` recover their first 6 % of strain over ~28 K
+# below the steep part (a "toe") and their last 10 % over ~30 K above it (a "tail").
+# Along one wire the material is loaded in *series* (every cross-section carries the
+# same stress), so such a distribution of local transformation temperatures is not
+# evened out by load sharing, unlike a spread between parallel wires.
+#
+# A shaped branch is piecewise linear through four knots (temperature, fraction):
+#
+#     heating  (As - toe_K, 0), (As, toe_f), (Af, 1 - tail_f), (Af + tail_K, 1)
+#     cooling  (Mf - toe_K, 0), (Mf, toe_f), (Ms, 1 - tail_f), (Ms + tail_K, 1)
+#
+# toe_K = tail_K = 0 (and toe_f = tail_f = 0) is the paper's linear branch exactly.
+# The cooling knots lie left of the heating knots (Mf <= As, Ms <= Af), so the
+# minor-loop rule keeps the fraction between the branches as before.
+
+
+@numba.njit(cache=True)
+def branch_knot(k, low_C, high_C, toe_K, toe_fraction, tail_K, tail_fraction):
+    """Knot ``k`` (0..3) of a shaped branch: ``(temperature_C, fraction)``.
+
+    ``low_C, high_C`` are ``As, Af`` (heating) or ``Mf, Ms`` (cooling).
+    """
+    if k == 0:
+        return low_C - toe_K, 0.0
+    if k == 1:
+        return low_C, toe_fraction
+    if k == 2:
+        return high_C, 1.0 - tail_fraction
+    return high_C + tail_K, 1.0
+
+
+@numba.njit(cache=True)
+def branch_fraction(temperature_C, low_C, high_C, toe_K, toe_fraction, tail_K, tail_fraction):
+    """Fraction on a shaped branch at ``T`` (0..1): piecewise linear through the knots."""
+    t0, x0 = branch_knot(0, low_C, high_C, toe_K, toe_fraction, tail_K, tail_fraction)
+    if temperature_C <= t0:
+        return 0.0
+    for k in range(1, 4):
+        t1, x1 = branch_knot(k, low_C, high_C, toe_K, toe_fraction, tail_K, tail_fraction)
+        if temperature_C < t1:
+            return x0 + (temperature_C - t0) * (x1 - x0) / (t1 - t0)
+        t0, x0 = t1, x1
+    return 1.0
+
+
+@numba.njit(cache=True)
+def branch_temperature_C(fraction, low_C, high_C, toe_K, toe_fraction, tail_K, tail_fraction):
+    """Lowest temperature at which a shaped branch reaches ``fraction`` (its inverse, C)."""
+    t0, x0 = branch_knot(0, low_C, high_C, toe_K, toe_fraction, tail_K, tail_fraction)
+    if fraction <= 0.0:
+        return t0
+    for k in range(1, 4):
+        t1, x1 = branch_knot(k, low_C, high_C, toe_K, toe_fraction, tail_K, tail_fraction)
+        if fraction <= x1 and x1 > x0:
+            return t0 + (fraction - x0) * (t1 - t0) / (x1 - x0)
+        t0, x0 = t1, x1
+    return t0
+
+
+@numba.njit(cache=True)
+def fraction_update_shaped(fraction, temperature_C, as_C, af_C, ms_C, mf_C, toe_K,
+                           toe_fraction, tail_K, tail_fraction):
+    """The minor-loop rule of :func:`fraction_update` on shaped branches."""
+    upper = branch_fraction(temperature_C, mf_C, ms_C, toe_K, toe_fraction, tail_K, tail_fraction)
+    lower = branch_fraction(temperature_C, as_C, af_C, toe_K, toe_fraction, tail_K, tail_fraction)
+    x = fraction if fraction < upper else upper
+    return x if x > lower else lower
