@@ -104,4 +104,6 @@ def test_histogram_figure(local_sweep, tmp_path):
     from smabundle.sweep.output import write_outputs
 
     files = write_outputs(tmp_path, local_sweep)
-    assert open(files["histograms"], "rb").read(8) == b"\x89PNG\r\n\x1a\n"
+    from pathlib import Path
+
+    assert Path(files["histograms"]).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
