@@ -1,0 +1,59 @@
+"""The benchmarks' competitors run the SAME closed loop as the engine; ``smabundle bench --json``."""
+
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+
+import baselines as bl  # noqa: E402
+
+from smabundle.cli import main  # noqa: E402
+from smabundle.control import make_controller  # noqa: E402
+from smabundle.params import PAPER, apply_overrides  # noqa: E402
+from smabundle.sim import engine  # noqa: E402
+from smabundle.sim.closed_loop import simulate  # noqa: E402
+
+
+def test_plain_python_is_the_compiled_loop():
+    ctrl = make_controller("lqr", PAPER)
+    r = simulate(PAPER, ctrl, "square", 0.1, seed=4)
+    traces = bl.plain_python_run(bl.loop_args(PAPER, ctrl, "square", 0.1, 4))
+    assert np.array_equal(traces, r.traces, equal_nan=True)
+    # really plain Python: the pure copy of the loop calls no compiled function
+    f = bl.pure(engine.pb.bundle_substep)
+    assert type(f).__name__ == "function" and type(f.__globals__["group_step"]).__name__ == "function"
+
+
+def test_python_control_model_is_the_same_loop():
+    pytest.importorskip("control")
+    ctrl = make_controller("lqr", PAPER)
+    r = simulate(PAPER, ctrl, "step:1", 0.3, seed=2)
+    out = bl.python_control_run(PAPER, ctrl, "step:1", 0.3, 2)
+    assert np.max(np.abs(r["position_m"])) > 1e-5  # the load has moved
+    np.testing.assert_allclose(out[:, 0], r["position_m"], rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(out[:, 1], r["position_measured_m"], rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(out[:, 2], r["voltage_V"], rtol=1e-12, atol=1e-12)
+
+
+def test_numpy_batch_is_the_same_loop():
+    configs = [apply_overrides(PAPER, {"thermal": {"heat_transfer_W_per_m2K": h, "ambient_C": a},
+                                       "bundle": {"resistance_ohm": r}})
+               for h, a, r in [(80.0, 20.0, 10.0), (110.0, 30.0, 13.0)]]
+    plan = engine.plan_batch(configs, "lqr", "square", 0.3, seed=1)
+    ours = plan.run(columns=("position_m", "position_measured_m", "voltage_V"))
+    theirs = bl.numpy_batch_run(plan)
+    assert np.max(np.abs(ours[:, :, 0])) > 1e-5
+    np.testing.assert_allclose(theirs, ours, rtol=1e-9, atol=1e-15)
+
+
+def test_bench_command_json(capsys):
+    assert main(["bench", "--json", "--quick"]) == 0
+    r = json.loads(capsys.readouterr().out)
+    for key in ("single_s", "batch1000_s", "python_control_s", "plain_python_s", "tick_us"):
+        assert key in r
+    assert r["single_s"] > 0 and r["plain_python_s"] > r["single_s"]
+    assert r["ratios"]["numpy_over_batch"] > 1
