@@ -41,9 +41,10 @@ def build(args):
     except SmabundleError as exc:
         raise ConfigError(f"controller {args.controller!r} at {rate:g} Hz: {exc}") from None
     filters = [ButterworthFilter.from_config(config) for _ in range(3)]
-    if args.spin_us < 0:
-        raise ConfigError(f"--spin-us {args.spin_us!r} must be >= 0")
-    clock = MonotonicClock(spin_s=args.spin_us * 1e-6)
+    spin_us = min(500.0, 0.1e6 * period) if args.spin_us is None else args.spin_us
+    if not 0 <= spin_us <= 1e6 * period:
+        raise ConfigError(f"--spin-us {args.spin_us!r} must be in 0..{1e6 * period:g} (one period)")
+    clock = MonotonicClock(spin_s=spin_us * 1e-6)
     options = {"baud": args.baud, "seed": args.seed, "noise": not args.no_noise}
     if args.timeout_ms is not None:
         if not args.timeout_ms > 0:
@@ -130,8 +131,9 @@ def register(subparsers) -> None:
                    help="identical raw readings for this long mean a stuck sensor; 0 disables (default 0.5)")
     p.add_argument("--flush-every", type=int, default=1, metavar="N",
                    help="flush the log every N ticks (kill -9 loses at most N-1 ticks; default 1)")
-    p.add_argument("--spin-us", type=float, default=500.0, metavar="US",
-                   help="busy-wait this long before each deadline after sleeping (default 500)")
+    p.add_argument("--spin-us", type=float, metavar="US",
+                   help="busy-wait this long before each deadline after sleeping "
+                        "(default: 10 %% of the period, at most 500)")
     p.add_argument("--rt-priority", type=int, default=20, metavar="P",
                    help="run under SCHED_FIFO at this priority if permitted; 0: normal scheduling (default 20)")
     p.add_argument("--seed", type=int, help="sim backend: sensor noise seed (default sensors.seed)")

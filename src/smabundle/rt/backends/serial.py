@@ -125,9 +125,12 @@ class SerialBackend(Backend):
 
     def _send(self, data: bytes) -> None:
         try:
-            self.ser.write(data)
+            n = self.ser.write(data)
         except Exception as exc:
             raise self._fault("disconnect", f"serial port {self.port} failed on write: {exc}") from exc
+        if n is not None and n != len(data):
+            raise self._fault("timeout", f"serial port {self.port} accepted {n} of {len(data)} bytes: "
+                                         "the rig is not reading")
 
     # ------------------------------------------------------------------ interface
     def open(self) -> None:
@@ -136,7 +139,9 @@ class SerialBackend(Backend):
         except ImportError:
             raise ConfigError("the serial backend needs pyserial: python -m pip install pyserial") from None
         try:
-            self.ser = serial.Serial(self.port, self.baud, timeout=0, write_timeout=0.1, exclusive=True)
+            # non-blocking both ways: a read returns what is there, a write hands the frame to
+            # the driver and returns (a frame is at most 72 bytes; a short write is a fault)
+            self.ser = serial.Serial(self.port, self.baud, timeout=0, write_timeout=0, exclusive=True)
         except (serial.SerialException, OSError, ValueError) as exc:
             raise ConfigError(f"cannot open serial port {self.port!r}: {exc}") from None
         self.ser.reset_input_buffer()
@@ -156,10 +161,13 @@ class SerialBackend(Backend):
         # one sample round trip with the long timeout: the whole path works before tick 0
         self.seq = 1
         self._send(pr.encode_sample(self.seq))
-        if self._receive(pr.FrameType.MEASUREMENT, self.seq, self.connect_timeout_s) is None:
+        frame = self._receive(pr.FrameType.MEASUREMENT, self.seq, self.connect_timeout_s)
+        if frame is None:
             self.ser.close()
             raise self._fault("timeout", f"no measurement from the rig on {self.port} within "
                                          f"{self.connect_timeout_s:g} s of connecting")
+        m = pr.decode_measurement(frame)  # what a stale first tick repeats
+        self._last = Sample(m.position_m, m.force_N, m.current_A, m.applied_V, m.rig_time_us * 1e-6, False)
 
     def read(self) -> Sample:
         self.seq = (self.seq + 1) & 0xFFFF
@@ -183,7 +191,7 @@ class SerialBackend(Backend):
         if frame is None:
             self.missed_in_a_row += 1
             self.stale += 1
-            if self._last is None or self.missed_in_a_row >= self.max_missed:
+            if self.missed_in_a_row >= self.max_missed:
                 raise self._fault(
                     "timeout",
                     f"no measurement from the rig on {self.port} for {self.missed_in_a_row} tick(s) "
