@@ -336,8 +336,8 @@ class BatchPlan:
         groups = np.ascontiguousarray(groups_rows.transpose(0, 2, 3, 1))  # (nb, G, C, B)
         body = np.ascontiguousarray(body_rows.transpose(0, 2, 1))  # (nb, N_BODY, B)
         amp = np.ascontiguousarray(self.amp[idx].reshape(nb, B, sn.N_AMP_PARAMS))
-        temperature = np.ascontiguousarray(np.broadcast_to(body[:, pb.B_AMBIENT, None, :], (nb, G, B)))
-        fraction = np.ascontiguousarray(groups[:, :, pb.G_FRACTION0, :])
+        temperature = np.broadcast_to(body[:, pb.B_AMBIENT, None, :], (nb, G, B)).copy()  # rest_state
+        fraction = groups[:, :, pb.G_FRACTION0, :].copy()
         mech = np.zeros((nb, 2, B))
         zi = np.zeros((nb, B, sn.N_CHANNELS) + self.zi_unit.shape)
         cstate = np.zeros((nb, B, self.controller.state.shape[0]))
