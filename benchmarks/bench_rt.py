@@ -188,7 +188,10 @@ def main(argv=None) -> int:
                                              "python": platform.python_version(), "load_before": os.getloadavg()}}
     print(f"bench_rt ({'quick' if q else 'full'}), logs in {workdir}; load average {os.getloadavg()}")
 
-    # 4 first: in-process, no rig needed
+    # 4 first: in-process, no rig needed, under the same scheduling as `smabundle run`
+    from smabundle.rt.clock import set_realtime_priority
+
+    results["bench_scheduling"] = set_realtime_priority(args.priority)
     cpt = compute_per_tick(5000 if q else 50000)
     results["compute_per_tick"] = cpt
     print("controller + estimator + 3 filters per tick (in process):")

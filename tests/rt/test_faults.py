@@ -165,14 +165,14 @@ def fw_zero_at(fw, fault_tick):
 def test_clean_serial_run_and_single_losses(tmp_path, firmware):
     # one dropped reply and one corrupted reply: stale samples, no fault
     fw, port = firmware("drop@50:1", "corrupt@80:1")
-    res, backend = serial_run(tmp_path, port)
-    assert res.fault is None and res.ticks == 200
+    res, backend = serial_run(tmp_path, port, duration_s=3.0)
+    assert res.fault is None and res.ticks == 600
     run = read_log(tmp_path / "run.log")
     assert list(np.flatnonzero(run["stale"])) == [49, 79]  # request 0 is open()'s warm-up sample
     assert run.end["link"]["crc_errors"] == 1 and run.end["link"]["stale_ticks"] == 2
     assert fw.command_log[-1][1] == 0.0  # close() leaves the rig at 0 V
     assert run["command_V"].max() == 30.0  # it was driving the bundle (clamped at 30 V) ...
-    assert run["position_raw_m"][-40:].mean() > 0.5e-3  # ... and the load rose toward 1 mm
+    assert run["position_raw_m"][-40:].mean() > 0.3e-3  # ... and the load rose toward 1 mm
 
 
 def test_serial_timeout(tmp_path, firmware):

@@ -50,7 +50,7 @@ def run(args) -> int:
     fw = RigFirmware(
         fd, config, lockstep_s=None if args.lockstep_ms is None else args.lockstep_ms * 1e-3,
         watchdog_s=args.watchdog_ms * 1e-3, faults=faults, seed=args.seed, noise=not args.no_noise,
-        keep_fds=keep,
+        keep_fds=keep, keep_state=args.keep_state,
     )
     if args.port_file:
         tmp = f"{args.port_file}.tmp"
@@ -97,6 +97,9 @@ def register(subparsers) -> None:
     p.add_argument("--idle-exit", type=float, metavar="S", help="exit after S seconds without input")
     p.add_argument("--rt-priority", type=int, default=20, metavar="P",
                    help="SCHED_FIFO priority if permitted; 0: normal scheduling (default 20)")
+    p.add_argument("--keep-state", action="store_true",
+                   help="carry the bundle's state over from one host session to the next (default: each "
+                        "connection starts from rest at ambient)")
     p.add_argument("--seed", type=int, help="sensor noise seed (default sensors.seed)")
     p.add_argument("--no-noise", action="store_true", help="noise-free sensors")
     p.set_defaults(func=run)

@@ -2,7 +2,8 @@
 
 It behaves as the firmware of a microcontroller rig would (``docs/rig-protocol.md``):
 
-* ``P`` (ping) -> ``I`` (ident: protocol version, name);
+* ``P`` (ping) -> ``I`` (ident: protocol version, name); the simulated bundle restarts from
+  rest at ambient (a new host session), unless ``keep_state``;
 * ``S`` (sample request, seq k) -> the plant is advanced to now at the held voltage, the
   sensors are sampled, ``M`` (seq k) is sent back with the applied voltage and the
   sequence number of the last command applied;
@@ -158,6 +159,10 @@ class RigFirmware:
         Scheduled fault injection.
     keep_fds : iterable of int
         Other descriptors to close on exit (e.g. the pty slave kept open by the creator).
+    keep_state : bool
+        False (default): a ping (a new host session) restarts the simulated bundle from rest
+        at ambient, so every run starts like the simulation; True: the state carries over
+        from one session to the next, as on a real rig (wait for it to cool).
     """
 
     def __init__(
@@ -173,6 +178,7 @@ class RigFirmware:
         noise: bool = True,
         keep_fds=(),
         name: str = "smabundle-rig-sim",
+        keep_state: bool = False,
     ) -> None:
         if not (math.isfinite(watchdog_s) and watchdog_s > 0):
             raise ConfigError(f"watchdog_s={watchdog_s!r} must be a positive number of seconds")
@@ -185,6 +191,7 @@ class RigFirmware:
         self.watchdog_s = float(watchdog_s)
         self.name = name
         self.keep_fds = list(keep_fds)
+        self.keep_state = bool(keep_state)
         self.sensor_faults = SensorFaults()
         self.link_faults: list[FaultSpec] = []
         self._lock = threading.Lock()
@@ -312,6 +319,10 @@ class RigFirmware:
     def _handle(self, frame: pr.Frame) -> bool:
         t = frame.type
         if t == pr.FrameType.PING:
+            if not self.keep_state:  # a new host session: the simulated bundle starts from rest
+                self.rig.reset(self._now())
+                self.status |= pr.Status.NO_COMMAND_YET
+                self._last_cmd_t = None
             self._write(pr.encode_ident(frame.seq, self.name))
         elif t == pr.FrameType.COMMAND:
             v = pr.decode_command(frame)
