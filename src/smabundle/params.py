@@ -91,11 +91,14 @@ class WireParams:
     cc_slope_austenite_Pa_per_K: float = 0.0  # 0 = no stress shift (the paper)
     cc_slope_martensite_Pa_per_K: float = 0.0
     # shaped branches (plant.phase.branch_knot): a toe below As / Mf and a tail above
-    # Af / Ms over which the given fractions transform; 0 = the paper's linear branches
-    branch_toe_width_K: float = 0.0
-    branch_toe_fraction: float = 0.0
-    branch_tail_width_K: float = 0.0
-    branch_tail_fraction: float = 0.0
+    # Af / Ms over which the given fractions transform; 0 = the paper's linear branches.
+    # Calibrated: least-squares fit to the Flexinol isobaric cycles (100/200 MPa,
+    # ../shared/data/flexinol-isobaric) by smabundle.experiments.calibrate (step 1);
+    # the fitted steep part is 8-10 K wide, as Table 1's bands.
+    branch_toe_width_K: float = 29.0
+    branch_toe_fraction: float = 0.218
+    branch_tail_width_K: float = 38.3
+    branch_tail_fraction: float = 0.143
 
     def __post_init__(self) -> None:
         s = "wire"
@@ -210,10 +213,15 @@ class BundleParams:
 @dataclass(frozen=True)
 class ThermalParams:
     """Convection to the surroundings, Eq. (2): Table 1 gives h = 80-110 W/(m^2 K),
-    ambient 20-30 C (Section 4)."""
+    ambient 20-30 C (Section 4).
 
-    heat_transfer_W_per_m2K: float = 100.0
-    ambient_C: float = 25.0
+    Calibrated (``smabundle.experiments.calibrate``, CALIBRATION_POWER_BUDGET): the
+    ends of both ranges that cool fastest, so that the paper's square wave returns
+    within its relaxation span (the nominal values were 100 and 25 C).
+    """
+
+    heat_transfer_W_per_m2K: float = 110.0
+    ambient_C: float = 20.0
 
     def __post_init__(self) -> None:
         _check_positive("thermal", "heat_transfer_W_per_m2K", self.heat_transfer_W_per_m2K)
@@ -339,14 +347,19 @@ class SpreadParams:
     convection and transformation temperatures, all sharing one load.
     """
 
-    groups: int = 1
-    resistance_rel_std: float = 0.0
-    heat_transfer_rel_std: float = 0.0
-    transformation_temp_std_K: float = 0.0
+    # Calibrated by smabundle.experiments.calibrate (docs/reproduction.md, "The rise-time
+    # problem"): 12 groups; spreads mid-range of their plausible values (Flexinol
+    # resistance tolerance ~5-10 %, inner/outer wires +-15 % in h, lot spread of the
+    # transformation temperatures ~3-5 K); the extra heat capacity solved by bisection
+    # for the published 0.53 s rise (an effective value: see what remains unexplained).
+    groups: int = 12
+    resistance_rel_std: float = 0.05
+    heat_transfer_rel_std: float = 0.10
+    transformation_temp_std_K: float = 3.0
     # extra single-phase heat capacity per wire (end plates, crimps), as a fraction of the
     # wire's own single-phase heat capacity: mean and relative spread
-    extra_heat_capacity_fraction: float = 0.0
-    extra_heat_capacity_rel_std: float = 0.0
+    extra_heat_capacity_fraction: float = 6.53
+    extra_heat_capacity_rel_std: float = 0.2
     seed: int = 0
 
     def __post_init__(self) -> None:
