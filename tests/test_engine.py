@@ -78,3 +78,11 @@ def test_errors():
         plan.run(columns=("bogus",))
     with pytest.raises(ParameterError, match="sample range"):
         plan.run(0, 2)
+
+
+def test_engine_passes_every_group_step_parameter():
+    import inspect
+
+    from smabundle.plant import bundle as pb
+
+    assert tuple(inspect.signature(pb.group_step.py_func).parameters) == engine.GROUP_STEP_ARGS

@@ -5,11 +5,10 @@ configurations (samples) in one compiled call, from the same compiled physics:
 per physics substep it calls :func:`smabundle.plant.bundle.group_step` (the
 plant's own scalar composition of one wire group's step) and
 :func:`smabundle.plant.mechanics.load_step` (Eq. 31) for every sample, and per
-control tick :func:`smabundle.plant.bundle.bundle_outputs`, the sensor chain
-(:func:`smabundle.sim.sensors.sensor_tick`), the controller kernel
-(:func:`smabundle.control.kernels.controller_step`) and the amplifier
-(:func:`smabundle.sim.sensors.amplifier_output_V`) exactly as the single run
-does, in the same order, so every sample is bit-identical to
+control tick :func:`smabundle.plant.bundle.bundle_outputs` and
+:func:`smabundle.sim.closed_loop.control_tick` (sensor chain, filters,
+controller kernel, amplifier: the very function the single run calls), in the
+same order as the single run, so every sample is bit-identical to
 :func:`smabundle.sim.closed_loop.simulate` of that sample's configuration
 (``tests/test_engine.py``).
 
@@ -47,8 +46,8 @@ from ..params import Config
 from ..plant import bundle as pb
 from ..plant.mechanics import load_step
 from . import sensors as sn
-from .closed_loop import draw_noise
-from .filters import butterworth_sos, sos_reset, steady_state_zi
+from .closed_loop import control_tick, draw_noise
+from .filters import butterworth_sos, steady_state_zi
 from .references import Reference, parse_reference
 from .result import COL, COLUMNS, SimResult
 
@@ -56,17 +55,6 @@ from .result import COL, COLUMNS, SimResult
 BLOCK = 32
 
 N_TRACES = len(COLUMNS)
-_T_REF = COL["reference_m"]
-_T_POS = COL["position_m"]
-_T_POS_MEAS = COL["position_measured_m"]
-_T_FORCE = COL["force_N"]
-_T_FORCE_MEAS = COL["force_measured_N"]
-_T_CURRENT = COL["current_measured_A"]
-_T_V_REQ = COL["voltage_request_V"]
-_T_V = COL["voltage_V"]
-_T_TEMP = COL["temperature_C"]
-_T_FRAC = COL["austenite_fraction"]
-_T_EST = COL["estimation_error_mm"]
 _T_POWER = COL["power_W"]
 
 #: the trace columns :func:`smabundle.experiments.paper.result_metrics` reads
@@ -77,6 +65,18 @@ METRIC_COLUMNS = (
     "voltage_V",
     "estimation_error_mm",
     "power_W",
+)
+
+
+#: the parameters of :func:`smabundle.plant.bundle.group_step`, in the order
+#: :func:`block_substeps` passes them (checked against the plant's signature in the tests,
+#: so that a new physics parameter cannot be silently left at its default here)
+GROUP_STEP_ARGS = (
+    "temperature_C", "fraction", "displacement_m", "wire_voltage_V", "resistance_ohm",
+    "conductance_W_per_K", "heat_capacity_J_per_K", "latent_J", "as_C", "af_C", "ms_C", "mf_C",
+    "ambient_C", "cc_austenite_Pa_per_K", "cc_martensite_Pa_per_K", "rest_strain", "length_m",
+    "max_strain", "area_m2", "youngs_austenite_Pa", "youngs_martensite_Pa", "dt_s",
+    "toe_K", "toe_fraction", "tail_K", "tail_fraction",
 )
 
 
@@ -124,7 +124,8 @@ def block_substeps(temperature, fraction, position, velocity, force, wire_voltag
                     groups[g, pb.G_MF, s], body[pb.B_AMBIENT, s], body[pb.B_CC_AUSTENITE, s],
                     body[pb.B_CC_MARTENSITE, s], body[pb.B_REST_STRAIN, s], body[pb.B_LENGTH, s],
                     body[pb.B_MAX_STRAIN, s], body[pb.B_AREA, s], body[pb.B_E_AUSTENITE, s],
-                    body[pb.B_E_MARTENSITE, s], dt_s,
+                    body[pb.B_E_MARTENSITE, s], dt_s, body[pb.B_TOE_K, s], body[pb.B_TOE_FRACTION, s],
+                    body[pb.B_TAIL_K, s], body[pb.B_TAIL_FRACTION, s],
                 )
                 temperature[g, s] = t_new
                 fraction[g, s] = xi_new
@@ -197,30 +198,10 @@ def run_block(groups, body, groups_rows, body_rows, amp, temperature, fraction, 
             m1[0] = mech[0, s]
             m1[1] = mech[1, s]
             pb.bundle_outputs(t1, f1, m1, voltage[s], grow, brow, pout)
-            zs = zi[s]
-            if k == 0:  # filters start in the steady state of the first noise-free readings
-                sos_reset(zs[sn.CH_POSITION], zi_unit, sn.measure_position_m(sp, pout[pb.O_DISPLACEMENT], 0.0))
-                sos_reset(zs[sn.CH_FORCE], zi_unit, sn.measure_force_N(sp, pout[pb.O_FORCE], 0.0))
-                sos_reset(zs[sn.CH_CURRENT], zi_unit, sn.measure_current_A(sp, pout[pb.O_CURRENT], 0.0))
-            sn.sensor_tick(sp, sos, zs, pout[pb.O_DISPLACEMENT], pout[pb.O_FORCE], pout[pb.O_CURRENT],
-                           noise[k, 0], noise[k, 1], noise[k, 2], meas)
-            cs = cstate[s]
-            request = ck.controller_step(kind, cparams, cs, meas[3], reference_m[k])
-            v = sn.amplifier_output_V(amp[s], request)
+            v = control_tick(k, pout, sp, sos, zi_unit, zi[s], amp[s], kind, cparams, cstate[s], noise,
+                             reference_m, meas, values)
             voltage[s] = v
             wire_voltage[s] = v / brow[pb.B_SERIES]
-
-            values[_T_REF] = reference_m[k]
-            values[_T_POS] = pout[pb.O_DISPLACEMENT]
-            values[_T_POS_MEAS] = meas[3]
-            values[_T_FORCE] = pout[pb.O_FORCE]
-            values[_T_FORCE_MEAS] = meas[4]
-            values[_T_CURRENT] = meas[5]
-            values[_T_V_REQ] = request
-            values[_T_V] = v
-            values[_T_TEMP] = pout[pb.O_TEMPERATURE]
-            values[_T_FRAC] = pout[pb.O_FRACTION]
-            values[_T_EST] = ck.controller_estimation_error_mm(kind, cparams, cs)
             values[_T_POWER] = pb.bundle_power_W(v, grow, brow)
             row = traces[s, k]
             for c in range(N_TRACES):
