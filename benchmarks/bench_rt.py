@@ -11,7 +11,8 @@ pseudo-terminal in one process, ``smabundle run --backend serial:PTY`` in anothe
 2. 1 kHz for 1 minute (quick: 10 s): overruns. Target: at most 0.1 %.
 3. The step, staircase and square-wave experiments (quick: shortened) through rig-sim,
    their metrics next to ``smabundle simulate``'s over five noise seeds (mean, spread):
-   "match within the noise" means within the seed-to-seed spread (|z| <= 3) or 2 % of the value.
+   "match within the noise" means within the seed-to-seed spread (|z| <= 3), or 2 % of the
+   value, or 0.01 mm for a position metric (rig-sim carries one seed's linearity error).
 4. Controller plus estimator compute per tick (in process, ``perf_counter_ns`` around
    ``controller.step`` and the three filter updates), LQR / H2 / PID, with the cost of an
    empty Python call measured in the same run as the baseline. Target: <= 50 us.
@@ -127,7 +128,10 @@ def _row(name, val, col):
     col = np.asarray(col, dtype=float)
     mean, sd = float(col.mean()), float(col.std(ddof=1)) if col.size > 1 else 0.0
     z = (val - mean) / sd if sd > 0 else (0.0 if val == mean else math.inf)
-    ok = abs(z) <= 3 or abs(val - mean) <= 0.02 * max(abs(mean), 1e-9) or abs(val - mean) <= 1e-3
+    # within the seed-to-seed spread, or 2 % of the value, or (for mm metrics) 0.01 mm, well
+    # below the transducer's +-0.14 mm linearity (rig-sim runs one seed's linearity error)
+    floor = 0.01 if name.endswith("_mm") else 1e-3
+    ok = abs(z) <= 3 or abs(val - mean) <= 0.02 * max(abs(mean), 1e-9) or abs(val - mean) <= floor
     return {"metric": name, "rig": float(val), "sim_mean": mean, "sim_sd": sd, "z": z, "within_noise": bool(ok)}
 
 

@@ -264,3 +264,11 @@ def test_firmware_watchdog_zeroes_output():
     finally:
         fw.stop()
         th.join(2)
+
+
+def test_unexpected_exception_in_a_backend_is_an_internal_fault(tmp_path):
+    res, rig = fake_run(tmp_path, raise_at={12: KeyError("bug")})
+    assert res.fault.kind == "internal" and "KeyError" in res.fault.message
+    run = assert_fault_run(tmp_path / "run.log", "internal", 12)
+    assert "Traceback" in run.fault["values"]["traceback"]
+    zero_in_fault_tick(rig, 12)  # the read of tick 12 raised: the 0 V write follows it

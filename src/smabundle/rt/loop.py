@@ -6,7 +6,9 @@ computing it from ``k`` keeps float rounding from accumulating). Per tick:
 1. wait until the deadline (the clock sleeps, then spins); the lateness is the tick's
    *period error*;
 2. a SIGINT/SIGTERM seen since the last tick ends the run (0 V, this tick);
-3. ``backend.read()``; the raw sample is checked by the :class:`~smabundle.rt.safety.SafetyMonitor`;
+3. ``backend.read()`` (a backend with an optional ``tick_started(late_s)`` hears first how
+   late the tick began, so it can shorten its wait); the raw sample is checked by the
+   :class:`~smabundle.rt.safety.SafetyMonitor`;
 4. the sensor filters and the controller run (*compute time*), the command is clamped to 0-30 V;
 5. ``backend.write(command)``; the row is appended to the log;
 6. if the work ran past the next deadline, that deadline is *overrun*: it is skipped (the
@@ -273,6 +275,7 @@ def run_loop(
         t0 = now() + period_s  # first deadline: one period after open
         k = 0
         step = controller.step
+        tick_started = getattr(backend, "tick_started", None)
         check = monitor.check
         clamp = monitor.clamp
         append = log.append if log is not None else None
@@ -288,6 +291,8 @@ def run_loop(
                     sig = guard.signum
                     kind = "interrupt" if sig == _signal.SIGINT else "terminate"
                     raise FaultError(kind, f"received {_signal.Signals(sig).name}")
+                if tick_started is not None:
+                    tick_started(t_wake - deadline)
                 sample = backend.read()
                 bad = check(sample.position_m, sample.force_N, sample.current_A)
                 if bad is not None:
@@ -313,7 +318,13 @@ def run_loop(
                     est = (pos_f if use_filtered else sample.position_m) - 1e-3 * controller.estimation_error_mm
                 t_w = now()
                 backend.write(u)
-            except FaultError as exc:
+            except Exception as exc:  # FaultError, or a bug: fail safe either way
+                if not isinstance(exc, FaultError):
+                    import traceback
+
+                    exc = FaultError(
+                        "internal", f"{type(exc).__name__}: {exc}", traceback=traceback.format_exc(limit=8)
+                    )
                 try:
                     backend.write(0.0)
                 except Exception:  # the link may be gone; the rig watchdog zeroes it

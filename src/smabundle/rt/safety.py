@@ -13,6 +13,8 @@ Policy (``docs/rig-protocol.md``, "Safety policy"):
   and not stuck: bit-identical raw values for ``stuck_ticks`` ticks in a row (``sensor_stuck``);
 * the backend raises :class:`FaultError` for link faults: ``timeout``, ``checksum`` (a burst of
   bad frames), ``disconnect``;
+* any other exception inside a tick (a bug in a backend, say) is an ``internal`` fault, its
+  traceback kept in the fault record;
 * the loop raises ``overrun`` after N overruns in a row, and turns SIGINT into ``interrupt``
   (exit 130) and SIGTERM into ``terminate`` (exit 143).
 
@@ -49,6 +51,7 @@ FAULT_KINDS = (
     "protocol",
     "overrun",
     "controller",
+    "internal",
     "interrupt",
     "terminate",
 )

@@ -3,6 +3,8 @@
 Per tick: ``read()`` sends ``S`` (seq k) and waits, at most ``timeout_s``, for ``M`` (seq k);
 ``write(v)`` sends ``C`` (seq k, v). Link faults (``docs/rig-protocol.md``, "Safety policy"):
 
+* the wait is ``timeout_s`` from the deadline: a tick that began late waits that much less
+  (``tick_started``), down to 20 % of ``timeout_s``;
 * a lost or late reply gives a *stale* sample (the previous one, flagged in the log);
   ``max_missed`` stale ticks in a row are a ``timeout`` fault;
 * ``crc_burst`` frames with a bad CRC within the last ``crc_window`` ticks are a
@@ -85,6 +87,7 @@ class SerialBackend(Backend):
         self._last: Sample | None = None
         self._ticks = 0
         self._sent_command = False
+        self._wait_s = self.timeout_s
 
     # ------------------------------------------------------------------ helpers
     def _fault(self, kind: str, message: str, **values) -> FaultError:
@@ -169,14 +172,21 @@ class SerialBackend(Backend):
         m = pr.decode_measurement(frame)  # what a stale first tick repeats
         self._last = Sample(m.position_m, m.force_N, m.current_A, m.applied_V, m.rig_time_us * 1e-6, False)
 
+    def tick_started(self, late_s: float) -> None:
+        """The loop's hint: this tick began ``late_s`` after its deadline. The wait for the
+        reply is shortened by as much (to no less than 20 % of ``timeout_s``), so a late tick
+        still ends before the next deadline."""
+        self._wait_s = max(self.timeout_s - late_s, 0.2 * self.timeout_s)
+
     def read(self) -> Sample:
+        wait_s, self._wait_s = self._wait_s, self.timeout_s
         self.seq = (self.seq + 1) & 0xFFFF
         seq = self.seq
         tick = self._ticks
         self._ticks += 1
         self._send(pr.encode_sample(seq))
         crc_before = self.decoder.crc_errors
-        frame = self._receive(pr.FrameType.MEASUREMENT, seq, self.timeout_s)
+        frame = self._receive(pr.FrameType.MEASUREMENT, seq, wait_s)
         if self.decoder.crc_errors != crc_before:
             for _ in range(self.decoder.crc_errors - crc_before):
                 self._crc_ticks.append(tick)
