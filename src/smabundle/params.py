@@ -455,8 +455,21 @@ class Config:
         return {f.name: dataclasses.asdict(getattr(self, f.name)) for f in fields(self)}
 
 
-#: Table 1 and Section 4 of Lee & Mavroidis (2002), with the choices of docs/model.md.
+#: Table 1 and Section 4 of Lee & Mavroidis (2002), with the choices of docs/model.md and
+#: the rise-time calibration of smabundle.experiments.calibrate (docs/reproduction.md).
 PAPER = Config()
+
+#: The paper's homogeneous bundle taken literally: Table 1 and Section 4 at their nominal
+#: values (linear 10 K branches, one wire group, no spread, h = 100 W/(m^2 K), ambient
+#: 25 C). The closed forms of docs/model.md hold for it; PAPER is it plus the calibration.
+HOMOGENEOUS = Config(
+    wire=replace(WireParams(), branch_toe_width_K=0.0, branch_toe_fraction=0.0,
+                 branch_tail_width_K=0.0, branch_tail_fraction=0.0),
+    thermal=ThermalParams(heat_transfer_W_per_m2K=100.0, ambient_C=25.0),
+    spread=SpreadParams(groups=1, resistance_rel_std=0.0, heat_transfer_rel_std=0.0,
+                        transformation_temp_std_K=0.0, extra_heat_capacity_fraction=0.0,
+                        extra_heat_capacity_rel_std=0.0),
+)
 
 
 # --------------------------------------------------------------------------- overrides

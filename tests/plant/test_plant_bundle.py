@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from smabundle.errors import ParameterError
-from smabundle.params import PAPER, resolve_config
+from smabundle.params import HOMOGENEOUS, resolve_config
 from smabundle.plant import (
     Plant,
     bundle_current_A,
@@ -33,8 +33,8 @@ def _run(config):
 
 @pytest.mark.parametrize("groups", [2, 4, 5])
 def test_zero_spread_groups_equal_the_homogeneous_bundle(groups):
-    p1, t1 = _run(PAPER)
-    pg, tg = _run(resolve_config(sets=[f"spread.groups={groups}"]))
+    p1, t1 = _run(HOMOGENEOUS)
+    pg, tg = _run(resolve_config(base=HOMOGENEOUS, sets=[f"spread.groups={groups}"]))
     # each group's thermal state is the same number as the single group's
     assert np.all(pg.temperature_C == p1.temperature_C[0])
     assert np.all(pg.fraction == p1.fraction[0])
@@ -59,42 +59,42 @@ def test_spread_is_reproducible_and_stratified():
     sets = ["spread.groups=8", "spread.resistance_rel_std=0.1", "spread.heat_transfer_rel_std=0.2",
             "spread.transformation_temp_std_K=3", "spread.extra_heat_capacity_fraction=0.5",
             "spread.extra_heat_capacity_rel_std=0.1"]
-    a = pack(resolve_config(sets=sets + ["spread.seed=3"])).groups
-    b = pack(resolve_config(sets=sets + ["spread.seed=3"])).groups
-    c = pack(resolve_config(sets=sets + ["spread.seed=4"])).groups
+    a = pack(resolve_config(base=HOMOGENEOUS, sets=sets + ["spread.seed=3"])).groups
+    b = pack(resolve_config(base=HOMOGENEOUS, sets=sets + ["spread.seed=3"])).groups
+    c = pack(resolve_config(base=HOMOGENEOUS, sets=sets + ["spread.seed=4"])).groups
     assert np.array_equal(a, b)
     assert not np.array_equal(a, c)
     # stratified normal quantiles: symmetric, so the log-mean is the nominal exactly
-    r = PAPER.wire.resistance_ohm
+    r = HOMOGENEOUS.wire.resistance_ohm
     assert np.mean(np.log(a[:, G_RESISTANCE] / r)) == pytest.approx(0.0, abs=1e-14)
     assert np.mean(a[:, G_AS]) == pytest.approx(68.0, abs=1e-12)
     from scipy.special import ndtri
 
     quantiles = ndtri((np.arange(8) + 0.5) / 8)
     assert np.sort(a[:, G_AS] - 68.0) == pytest.approx(3 * quantiles)
-    c_wire = PAPER.wire.mass_kg * PAPER.wire.specific_heat_J_per_kgK
+    c_wire = HOMOGENEOUS.wire.mass_kg * HOMOGENEOUS.wire.specific_heat_J_per_kgK
     assert np.median(a[:, G_HEAT_CAPACITY]) == pytest.approx(1.5 * c_wire, rel=0.05)
     assert np.std(np.log(a[:, G_CONDUCTANCE])) == pytest.approx(0.2 * np.std(quantiles))
 
 
 def test_electrical_topology():
     """8 sets of 6 wires: each wire sees V/6, the bundle current is V / R_bundle."""
-    packed = pack(PAPER)
-    R = PAPER.bundle_resistance_ohm
+    packed = pack(HOMOGENEOUS)
+    R = HOMOGENEOUS.bundle_resistance_ohm
     assert bundle_current_A(30.0, packed.groups, packed.body) == pytest.approx(30.0 / R, rel=1e-14)
     assert bundle_power_W(30.0, packed.groups, packed.body) == pytest.approx(900.0 / R, rel=1e-14)
     # a measured bundle resistance is honoured
-    packed = pack(resolve_config(sets=["bundle.resistance_ohm=12.5"]))
+    packed = pack(resolve_config(base=HOMOGENEOUS, sets=["bundle.resistance_ohm=12.5"]))
     assert bundle_current_A(24.0, packed.groups, packed.body) == pytest.approx(24.0 / 12.5, rel=1e-14)
     # with spread: current = power / V
-    packed = pack(resolve_config(sets=["spread.groups=4", "spread.resistance_rel_std=0.1"]))
+    packed = pack(resolve_config(base=HOMOGENEOUS, sets=["spread.groups=4", "spread.resistance_rel_std=0.1"]))
     assert bundle_current_A(20.0, packed.groups, packed.body) == pytest.approx(
         bundle_power_W(20.0, packed.groups, packed.body) / 20.0, rel=1e-14
     )
 
 
 def test_plain_python_baseline_matches_compiled():
-    packed = pack(resolve_config(sets=["spread.groups=3", "spread.transformation_temp_std_K=2"]))
+    packed = pack(resolve_config(base=HOMOGENEOUS, sets=["spread.groups=3", "spread.transformation_temp_std_K=2"]))
     a = rest_state(packed)
     b = rest_state(packed)
     for _ in range(3000):
@@ -106,14 +106,14 @@ def test_plain_python_baseline_matches_compiled():
 
 
 def test_plant_outputs_reset_and_units():
-    plant = Plant(PAPER)
+    plant = Plant(HOMOGENEOUS)
     o = plant.outputs()
     assert (o.displacement_m, o.temperature_C, o.austenite_fraction, o.current_A) == (0.0, 25.0, 0.0, 0.0)
     plant.advance(20.0, 1.0)
     o = plant.outputs()
     assert plant.time_s == pytest.approx(1.0)
-    assert o.current_A == pytest.approx(20.0 / PAPER.bundle_resistance_ohm)
-    assert o.power_W == pytest.approx(400.0 / PAPER.bundle_resistance_ohm)
+    assert o.current_A == pytest.approx(20.0 / HOMOGENEOUS.bundle_resistance_ohm)
+    assert o.power_W == pytest.approx(400.0 / HOMOGENEOUS.bundle_resistance_ohm)
     assert o.temperature_C > 40.0
     plant.reset()
     assert plant.outputs().temperature_C == 25.0 and plant.time_s == 0.0
@@ -133,7 +133,7 @@ def test_plant_outputs_reset_and_units():
     ],
 )
 def test_plant_refuses_bad_input(voltage, duration, words):
-    plant = Plant(PAPER)
+    plant = Plant(HOMOGENEOUS)
     with pytest.raises(ParameterError) as info:
         plant.advance(voltage, duration)
     assert words in str(info.value)

@@ -6,22 +6,22 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from smabundle.params import PAPER, resolve_config
+from smabundle.params import HOMOGENEOUS, resolve_config
 from smabundle.plant import Plant, bundle_substep, pack
 from smabundle.plant.bundle import B_REST_STRAIN
 from smabundle.plant.mechanics import load_step, wire_force_N
 
-W = PAPER.wire
+W = HOMOGENEOUS.wire
 A1 = W.cross_section_m2
 A_PRIME = 48 * A1  # Eq. (35)
-MG = PAPER.load.mass_kg * PAPER.load.gravity_m_per_s2
+MG = HOMOGENEOUS.load.mass_kg * HOMOGENEOUS.load.gravity_m_per_s2
 
 
 def test_rest_equilibrium_eq35():
-    packed = pack(PAPER)
+    packed = pack(HOMOGENEOUS)
     eps0_e = packed.body[B_REST_STRAIN] - W.max_transformation_strain  # martensite at 25 C
     assert eps0_e == pytest.approx(MG / (A_PRIME * W.youngs_martensite_Pa), rel=1e-12)
-    plant = Plant(PAPER)
+    plant = Plant(HOMOGENEOUS)
     o = plant.outputs()
     assert o.displacement_m == 0.0
     assert o.force_N == pytest.approx(MG, rel=1e-13)
@@ -33,7 +33,7 @@ def test_rest_equilibrium_eq35():
 
 def test_full_transformation_stroke():
     """dx = L0 H + L0 m g / A' (1/E_M - 1/E_A), Eq. (33) with Eq. (35) at both ends."""
-    plant = Plant(PAPER)
+    plant = Plant(HOMOGENEOUS)
     plant.advance(30.0, 5.0)
     o = plant.outputs()
     assert o.austenite_fraction == 1.0
@@ -45,7 +45,7 @@ def test_full_transformation_stroke():
 
 def _oscillation_frequency(fraction):
     """Free vibration (no damping) about the equilibrium at a fixed fraction."""
-    body = pack(resolve_config(sets=["load.damping_N_s_per_m=0"])).body
+    body = pack(resolve_config(base=HOMOGENEOUS, sets=["load.damping_N_s_per_m=0"])).body
     L0, H = W.length_m, W.max_transformation_strain
     e = W.youngs_martensite_Pa + fraction * (W.youngs_austenite_Pa - W.youngs_martensite_Pa)
     x_eq = L0 * (body[B_REST_STRAIN] - H * (1 - fraction) - MG / (A_PRIME * e))
@@ -54,7 +54,7 @@ def _oscillation_frequency(fraction):
     for k in range(20000):
         f = 48 * wire_force_N(x, fraction, body[B_REST_STRAIN], L0, H, A1,
                               W.youngs_austenite_Pa, W.youngs_martensite_Pa)
-        x_new, v = load_step(x, v, f, PAPER.load.mass_kg, 9.81, 0.0, 0.0, dt)
+        x_new, v = load_step(x, v, f, HOMOGENEOUS.load.mass_kg, 9.81, 0.0, 0.0, dt)
         if (x - x_eq) < 0 <= (x_new - x_eq):
             crossings.append(k + (x_eq - x) / (x_new - x))
         x = x_new
@@ -65,7 +65,7 @@ def _oscillation_frequency(fraction):
 def test_load_mode_frequency_sqrt_k_over_m(fraction):
     e = W.youngs_martensite_Pa + fraction * (W.youngs_austenite_Pa - W.youngs_martensite_Pa)
     k = A_PRIME * e / W.length_m
-    f_expected = math.sqrt(k / PAPER.load.mass_kg) / (2 * math.pi)
+    f_expected = math.sqrt(k / HOMOGENEOUS.load.mass_kg) / (2 * math.pi)
     assert 19.0 < f_expected < 35.0  # the 20-35 Hz load-wire mode
     # symplectic Euler shifts the frequency by O((w dt)^2) ~ 1e-4
     assert _oscillation_frequency(fraction) == pytest.approx(f_expected, rel=5e-4)
@@ -106,7 +106,7 @@ def _ours(config, t_end, dt, T0, xi0, x0, v0, V):
 
 
 def test_integrator_against_solve_ivp_and_first_order_convergence():
-    config = resolve_config(sets=["load.damping_N_s_per_m=200"])
+    config = resolve_config(base=HOMOGENEOUS, sets=["load.damping_N_s_per_m=200"])
     T0, xi0, V, t_end = 70.0, 0.2, 24.0, 0.2
     # start on the heating branch at the static equilibrium of xi0
     body = pack(config).body
@@ -126,7 +126,7 @@ def test_integrator_against_solve_ivp_and_first_order_convergence():
 
 
 def test_tension_only():
-    body = pack(PAPER).body
+    body = pack(HOMOGENEOUS).body
     slack = body[B_REST_STRAIN] * W.length_m + 1e-3  # load lifted above the wire length
     assert wire_force_N(slack, 0.0, body[B_REST_STRAIN], W.length_m, 0.05, A1, 75e9, 28e9) == 0.0
 
@@ -140,6 +140,6 @@ def test_coulomb_friction_sticks_and_slips():
     assert v == pytest.approx(dt * 3.0 / m, rel=1e-9)
     x, v = load_step(0.0, 0.0, m * 9.81 - 8.0, m, 9.81, 10.0, 5.0, dt)
     assert v == pytest.approx(-dt * 3.0 / (m + 10.0 * dt), rel=1e-9)
-    plant = Plant(resolve_config(sets=["load.coulomb_friction_N=2"]))
+    plant = Plant(resolve_config(base=HOMOGENEOUS, sets=["load.coulomb_friction_N=2"]))
     plant.advance(30.0, 4.0)
     assert plant.outputs().displacement_m == pytest.approx(0.015644, abs=1e-4)

@@ -7,16 +7,16 @@ import numpy as np
 import pytest
 
 from smabundle.errors import ParameterError
-from smabundle.params import PAPER, resolve_config
+from smabundle.params import HOMOGENEOUS, resolve_config
 from smabundle.plant import Plant
 from smabundle.sim.integrate import simulate_openloop
 
 
 def test_openloop_equals_plant_stepping():
     f = lambda t: 30.0 if t < 1.0 else (12.0 if t < 1.5 else 0.0)  # noqa: E731
-    r = simulate_openloop(PAPER, f, 2.5)
-    plant = Plant(PAPER)
-    tc = PAPER.sim.control_period_s
+    r = simulate_openloop(HOMOGENEOUS, f, 2.5)
+    plant = Plant(HOMOGENEOUS)
+    tc = HOMOGENEOUS.sim.control_period_s
     for k in range(len(r.time_s) - 1):
         plant.advance(f(k * tc), tc)
     o = plant.outputs()
@@ -29,10 +29,10 @@ def test_openloop_equals_plant_stepping():
 
 
 def test_final_values_and_csv(tmp_path):
-    r = simulate_openloop(PAPER, 10.0, 1.0)
+    r = simulate_openloop(HOMOGENEOUS, 10.0, 1.0)
     fin = r.final()
     assert fin["force_kg"] == pytest.approx(4.99, rel=1e-9)
-    assert fin["current_A"] == pytest.approx(10.0 / PAPER.bundle_resistance_ohm)
+    assert fin["current_A"] == pytest.approx(10.0 / HOMOGENEOUS.bundle_resistance_ohm)
     assert fin["displacement_mm"] == pytest.approx(r.displacement_m[-1] * 1e3)
     path = r.to_csv(tmp_path / "run.csv")
     with path.open() as fh:
@@ -56,14 +56,14 @@ def test_final_values_and_csv(tmp_path):
 )
 def test_openloop_refusals(voltage, duration, words):
     with pytest.raises(ParameterError) as info:
-        simulate_openloop(PAPER, voltage, duration)
+        simulate_openloop(HOMOGENEOUS, voltage, duration)
     assert words in str(info.value)
 
 
 def test_other_rates_are_whole_substeps():
-    config = resolve_config(sets=["sim.control_rate_Hz=100", "sim.substeps=20"])
+    config = resolve_config(base=HOMOGENEOUS, sets=["sim.control_rate_Hz=100", "sim.substeps=20"])
     r = simulate_openloop(config, 20.0, 0.5)
-    base = simulate_openloop(PAPER, 20.0, 0.5)
+    base = simulate_openloop(HOMOGENEOUS, 20.0, 0.5)
     assert len(r.time_s) == 51
     # 2 kHz vs 10 kHz physics: the same trajectory to first order in dt
     assert r.temperature_C[-1] == pytest.approx(base.temperature_C[-1], rel=2e-3)

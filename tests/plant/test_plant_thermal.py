@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from smabundle.params import PAPER, resolve_config
+from smabundle.params import HOMOGENEOUS, resolve_config
 from smabundle.plant import Plant, pack, rest_state, run_substeps
 from smabundle.plant.bundle import (
     G_AF,
@@ -23,11 +23,11 @@ from smabundle.plant.bundle import (
 from smabundle.plant.phase import fraction_update
 from smabundle.plant.thermal import enthalpy_J, thermal_step
 
-W = PAPER.wire
+W = HOMOGENEOUS.wire
 MASS = W.mass_kg
 C_S = MASS * W.specific_heat_J_per_kgK
 Q_L = MASS * (W.specific_heat_transforming_J_per_kgK - W.specific_heat_J_per_kgK) * 10.0
-G = PAPER.thermal.heat_transfer_W_per_m2K * W.surface_m2
+G = HOMOGENEOUS.thermal.heat_transfer_W_per_m2K * W.surface_m2
 AMB = 25.0
 TEMPS = (68.0, 78.0, 52.0, 42.0)
 
@@ -95,7 +95,7 @@ def test_effective_capacity_is_2695_on_the_heating_branch():
 
 def test_single_phase_steady_temperature_and_time_constant():
     """Below As: T_ss = T_inf + V^2 / (R h A_total), tau = rho c V / (h A)."""
-    config = PAPER
+    config = HOMOGENEOUS
     V = 8.0
     R = config.bundle_resistance_ohm
     hA = config.thermal.heat_transfer_W_per_m2K * config.surface_area_total_m2
@@ -118,7 +118,7 @@ def test_single_phase_steady_temperature_and_time_constant():
 
 def test_bundle_energy_closes_with_stress_shift_and_spread():
     config = resolve_config(
-        sets=[
+        base=HOMOGENEOUS, sets=[
             "spread.groups=3",
             "spread.transformation_temp_std_K=2",
             "spread.resistance_rel_std=0.05",

@@ -41,7 +41,7 @@ from typing import Mapping
 import numpy as np
 
 from ..errors import ParameterError
-from ..params import Config, PAPER, apply_overrides
+from ..params import HOMOGENEOUS, PAPER, Config, apply_overrides
 
 #: the published rise time 0.1 -> 0.9 mm, both controllers (Section 6), s
 PUBLISHED_RISE_S = 0.53
@@ -259,16 +259,9 @@ def candidate_table(shape: Mapping[str, float], base: Config = None,
 
 
 def homogeneous_config() -> Config:
-    """The paper's homogeneous bundle (Table 1, Section 4 nominal): PAPER with the
-    calibration of this module undone (h = 100, ambient 25 C, R from the resistivity)."""
-    w = {"branch_toe_width_K": 0.0, "branch_toe_fraction": 0.0, "branch_tail_width_K": 0.0,
-         "branch_tail_fraction": 0.0}
-    s = {"groups": 1, "resistance_rel_std": 0.0, "heat_transfer_rel_std": 0.0,
-         "transformation_temp_std_K": 0.0, "extra_heat_capacity_fraction": 0.0,
-         "extra_heat_capacity_rel_std": 0.0}
-    return apply_overrides(PAPER, {"wire": w, "spread": s,
-                                   "thermal": {"heat_transfer_W_per_m2K": 100.0, "ambient_C": 25.0},
-                                   "bundle": {"resistance_ohm": 0.0}})
+    """The paper's homogeneous bundle taken literally, :data:`~smabundle.params.HOMOGENEOUS`
+    (Table 1, Section 4 nominal; PAPER with this module's calibration undone)."""
+    return HOMOGENEOUS
 
 
 # ----------------------------------------------------------- 3. the calibration

@@ -32,7 +32,7 @@ from ..errors import ParameterError
 from ..params import Config
 from .mechanics import load_step, wire_force_N
 from .phase import branch_fraction, stress_shift_K
-from .thermal import latent_heat_J, thermal_step
+from .thermal import latent_heat_J, thermal_step_shaped
 
 # ----------------------------------------------------------------- column indices
 #: per-group columns of ``PackedBundle.groups`` (one row per group, values per wire)
@@ -290,7 +290,7 @@ def group_step(temperature_C, fraction, displacement_m, wire_voltage_V, resistan
                conductance_W_per_K, heat_capacity_J_per_K, latent_J, as_C, af_C, ms_C, mf_C,
                ambient_C, cc_austenite_Pa_per_K, cc_martensite_Pa_per_K, rest_strain, length_m,
                max_strain, area_m2, youngs_austenite_Pa, youngs_martensite_Pa, dt_s,
-               toe_K=0.0, toe_fraction=0.0, tail_K=0.0, tail_fraction=0.0):
+               toe_K, toe_fraction, tail_K, tail_fraction):
     """One physics step of one wire group at a fixed load position (scalars only).
 
     The shared composition of the scalar physics for :func:`bundle_substep` and
@@ -298,10 +298,10 @@ def group_step(temperature_C, fraction, displacement_m, wire_voltage_V, resistan
     transformation temperatures (Clausius-Clapeyron), the wire takes
     ``V_w^2 / R`` (Eq. 2), :func:`~smabundle.plant.thermal.thermal_step` advances
     temperature and fraction (Eq. 2, 4-5), and the wire tension is evaluated
-    with the new fraction (Eq. 13). The optional ``toe_K, toe_fraction, tail_K,
-    tail_fraction`` (``body[B_TOE_K:B_TAIL_FRACTION + 1]``) shape the branches
-    (:func:`smabundle.plant.phase.branch_knot`); the defaults 0 are the paper's
-    linear branches.
+    with the new fraction (Eq. 13). The last four, ``toe_K, toe_fraction, tail_K,
+    tail_fraction`` (``body[B_TOE_K]``, ``body[B_TOE_FRACTION]``, ``body[B_TAIL_K]``,
+    ``body[B_TAIL_FRACTION]``), shape the branches
+    (:func:`smabundle.plant.phase.branch_knot`); 0 is the paper's linear branches.
 
     Returns
     -------
@@ -313,7 +313,7 @@ def group_step(temperature_C, fraction, displacement_m, wire_voltage_V, resistan
     sa = stress_shift_K(stress, cc_austenite_Pa_per_K)
     sm = stress_shift_K(stress, cc_martensite_Pa_per_K)
     power = wire_voltage_V * wire_voltage_V / resistance_ohm  # Eq. (2), Pe = V^2 / R
-    t_new, xi_new = thermal_step(
+    t_new, xi_new = thermal_step_shaped(
         temperature_C, fraction, power, conductance_W_per_K, heat_capacity_J_per_K, latent_J,
         ambient_C, as_C + sa, af_C + sa, ms_C + sm, mf_C + sm, dt_s,
         toe_K, toe_fraction, tail_K, tail_fraction,

@@ -80,8 +80,7 @@ def convection_W(temperature_C: float, ambient_C: float, conductance_W_per_K: fl
 def thermal_step(temperature_C: float, fraction: float, power_W: float,
                  conductance_W_per_K: float, heat_capacity_J_per_K: float, latent_J: float,
                  ambient_C: float, as_C: float, af_C: float, ms_C: float, mf_C: float,
-                 dt_s: float, toe_K: float = 0.0, toe_fraction: float = 0.0,
-                 tail_K: float = 0.0, tail_fraction: float = 0.0):
+                 dt_s: float):
     """Advance one wire's temperature and austenite fraction by one step, Eq. (2), (4)-(5).
 
     Solves exactly, for ``T1`` and ``xi1 = phase(xi0, T1)``,
@@ -112,21 +111,12 @@ def thermal_step(temperature_C: float, fraction: float, power_W: float,
         shifted by stress if so modelled.
     dt_s : float
         Step (s).
-    toe_K, toe_fraction, tail_K, tail_fraction : float, optional
-        Shape of the branches (:func:`smabundle.plant.phase.branch_knot`):
-        0 (the default) is the paper's linear branches; otherwise the step is
-        solved exactly on the piecewise-linear shaped branches by
-        :func:`thermal_step_shaped`.
 
     Returns
     -------
     (float, float)
         New temperature (C) and austenite fraction.
     """
-    if toe_K > 0.0 or tail_K > 0.0:
-        return thermal_step_shaped(temperature_C, fraction, power_W, conductance_W_per_K,
-                                   heat_capacity_J_per_K, latent_J, ambient_C, as_C, af_C, ms_C,
-                                   mf_C, dt_s, toe_K, toe_fraction, tail_K, tail_fraction)
     cap = heat_capacity_J_per_K + dt_s * conductance_W_per_K
     rhs = heat_capacity_J_per_K * temperature_C + dt_s * (power_W + conductance_W_per_K * ambient_C)
     # trial: the fraction stays put
@@ -160,6 +150,10 @@ def thermal_step_shaped(temperature_C, fraction, power_W, conductance_W_per_K,
                         toe_K, toe_fraction, tail_K, tail_fraction):
     """:func:`thermal_step` on the piecewise-linear shaped branches (Eq. 2, 4-5).
 
+    ``toe_K, toe_fraction, tail_K, tail_fraction`` shape the branches
+    (:func:`smabundle.plant.phase.branch_knot`); with ``toe_K = tail_K = 0`` this
+    is :func:`thermal_step` exactly (the paper's linear branches, bit for bit).
+
     Solves ``C_s (T1 - T0) + Q_L (xi1 - xi0) = dt (Pe - G (T1 - T_inf))`` with
     ``xi1`` the minor-loop rule on the shaped branches
     (:func:`smabundle.plant.phase.fraction_update_shaped`): a trial with the
@@ -167,6 +161,9 @@ def thermal_step_shaped(temperature_C, fraction, power_W, conductance_W_per_K,
     crossed, segment by segment along that branch (the map is linear on every
     segment and increasing in ``T1``), so the energy books close to rounding.
     """
+    if toe_K <= 0.0 and tail_K <= 0.0:
+        return thermal_step(temperature_C, fraction, power_W, conductance_W_per_K,
+                            heat_capacity_J_per_K, latent_J, ambient_C, as_C, af_C, ms_C, mf_C, dt_s)
     cap = heat_capacity_J_per_K + dt_s * conductance_W_per_K
     rhs = heat_capacity_J_per_K * temperature_C + dt_s * (power_W + conductance_W_per_K * ambient_C)
     t_trial = rhs / cap
@@ -188,8 +185,6 @@ def thermal_step_shaped(temperature_C, fraction, power_W, conductance_W_per_K,
         t_cool = branch_temperature_C(fraction, mf_C, ms_C, toe_K, toe_fraction, tail_K, tail_fraction)
         # the cooling branch through the fraction: the highest temperature with that fraction
         tb, xb = branch_knot(3, mf_C, ms_C, toe_K, toe_fraction, tail_K, tail_fraction)
-        if fraction >= 1.0:
-            t_cool = tb
         if t_trial < t_cool:
             for k in range(2, -1, -1):
                 ta, xa = branch_knot(k, mf_C, ms_C, toe_K, toe_fraction, tail_K, tail_fraction)
