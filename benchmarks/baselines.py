@@ -179,8 +179,9 @@ def _np_position(sp, d, z):
 def numpy_batch_run(plan) -> np.ndarray:
     """The closed loop vectorized across the samples of a :class:`~smabundle.sim.engine.BatchPlan`.
 
-    Observer-based servo only (the benchmark's LQR). Returns traces (S, n, 3): true
-    position (m), filtered position (m) and bundle voltage (V).
+    Observer-based servo only (the benchmark's LQR), linear branches of Eq. (4)-(5) only
+    (``wire.branch_*`` = 0; refused otherwise). Returns traces (S, n, 4): true
+    position (m), filtered position (m), bundle voltage (V) and mean wire temperature (C).
     """
     ctrl = plan.controller
     if int(ctrl.kind) != ck.KIND_SERVO:
@@ -191,6 +192,8 @@ def numpy_batch_run(plan) -> np.ndarray:
     Ad = p[ad:ad + nst * nst].reshape(nst, nst)
     Bd, Cd, K, L, Nx = (p[o:o + nst] for o in (bd, cd, kk, el, nx))
     nu, y_off, cmax, gain = p[sc:sc + 4]
+    if np.any(plan.body_rows[:, [pb.B_TOE_K, pb.B_TAIL_K]] > 0.0):
+        raise ValueError("the numpy baseline implements the linear branches of Eq. (4)-(5) (wire.branch_* = 0)")
     S = plan.samples
     groups = np.ascontiguousarray(plan.groups_rows.transpose(1, 2, 0))  # (G, C, S)
     body = np.ascontiguousarray(plan.body_rows.T)  # (B, S)
@@ -205,7 +208,7 @@ def numpy_batch_run(plan) -> np.ndarray:
     v = np.zeros(S)
     sp, sos = plan.sp, plan.sos
     n = plan.n_ticks
-    out = np.zeros((S, n, 3))
+    out = np.zeros((S, n, 4))
     vmax = np.minimum(amp[sn.AMP_SUPPLY_V], amp[sn.AMP_SUPPLY_A] * amp[sn.AMP_RESISTANCE])
     for k in range(n):
         if k == 0:
@@ -225,6 +228,7 @@ def numpy_batch_run(plan) -> np.ndarray:
         out[:, k, 0] = pos
         out[:, k, 1] = meas
         out[:, k, 2] = v
+        out[:, k, 3] = (groups[:, pb.G_COUNT] * T).sum(axis=0) / groups[:, pb.G_COUNT].sum(axis=0)
         vw = v / body[pb.B_SERIES]
         for _ in range(plan.substeps):
             _np_substep(T, xi, pos, vel, vw, groups, body, plan.dt_s)

@@ -2,6 +2,10 @@
 
 Cases (the 80 s square wave of Fig. 6 with the observer-based LQR, 4.99 kg, sensor noise on):
 
+The plant is the paper's homogeneous bundle (:data:`BENCH`: one wire group, linear
+branches), the plant of the issue's compiled-C limit; the calibrated default bundle
+(``spread.groups`` groups, shaped branches) is timed too, for the single run.
+
 (a) one run: ``simulate`` vs the same loop as plain Python (the kernels' ``.py_func``)
     vs the same loop as python-control blocks (``input_output_response``);
 (b) 1000 parameter samples (h = 80-110 W/(m^2 K), R = 10-13 ohm, T_inf = 20-30 C,
@@ -34,8 +38,9 @@ import baselines as bl  # noqa: E402
 
 from smabundle.control import kernels as ck  # noqa: E402
 from smabundle.control.factory import make_controller  # noqa: E402
-from smabundle.params import PAPER  # noqa: E402
+from smabundle.params import PAPER, apply_overrides  # noqa: E402
 from smabundle.sim import engine  # noqa: E402
+from smabundle.sim import closed_loop as cl  # noqa: E402
 from smabundle.sim.closed_loop import simulate  # noqa: E402
 from smabundle.sweep.sampling import config_for, draw_samples, parse_vary  # noqa: E402
 
@@ -44,6 +49,12 @@ C_SINGLE_S = 0.010
 C_BATCH1000_S = 1.8
 DURATION_S = 80.0
 VARY = ("h=80:110", "R=10:13", "ambient=20:30")
+#: the benchmark plant: the paper's homogeneous bundle (one wire group, the linear branches
+#: of Eq. 4-5), the plant of the issue's compiled-C limit; the calibrated default bundle
+#: (``spread.groups`` groups, shaped branches) costs about ``groups`` times more per substep
+BENCH = apply_overrides(PAPER, {"spread": {"groups": 1},
+                                "wire": {"branch_toe_width_K": 0.0, "branch_toe_fraction": 0.0,
+                                         "branch_tail_width_K": 0.0, "branch_tail_fraction": 0.0}})
 
 
 def _best(fn, repeat: int) -> float:
@@ -64,19 +75,25 @@ def _tick_loop(kind, params, state, positions_m, reference_m):
 
 
 def samples(n: int, seed: int = 0):
-    varies = [parse_vary(v, PAPER) for v in VARY]
-    return [config_for(PAPER, varies, row) for row in draw_samples(PAPER, varies, n, seed)]
+    varies = [parse_vary(v, BENCH) for v in VARY]
+    return [config_for(BENCH, varies, row) for row in draw_samples(BENCH, varies, n, seed)]
 
 
 def bench_single(repeat: int, short_s: float, with_control: bool) -> dict:
-    ctrl = make_controller("lqr", PAPER)
-    simulate(PAPER, ctrl, "square", DURATION_S)  # compile / load the cache
-    ours = _best(lambda: simulate(PAPER, ctrl, "square", DURATION_S), repeat)
-    plain_short = _best(lambda: bl.plain_python_run(bl.loop_args(PAPER, ctrl, "square", short_s, None)), 1)
-    out = {"single_s": ours, "plain_python_s": plain_short * DURATION_S / short_s,
-           "plain_python_measured_s": plain_short, "short_s": short_s}
+    ctrl = make_controller("lqr", BENCH)
+    simulate(BENCH, ctrl, "square", DURATION_S)  # compile / load the cache
+    ours = _best(lambda: simulate(BENCH, ctrl, "square", DURATION_S), repeat)
+    args = bl.loop_args(BENCH, ctrl, "square", DURATION_S, None)
+    kernel = _best(lambda: cl.run_closed_loop(*bl.loop_args(BENCH, ctrl, "square", DURATION_S, None)), repeat)
+    plain_short = _best(lambda: bl.plain_python_run(bl.loop_args(BENCH, ctrl, "square", short_s, None)), 1)
+    calibrated = make_controller("lqr", PAPER)
+    groups_s = _best(lambda: simulate(PAPER, calibrated, "square", DURATION_S), max(1, repeat // 2))
+    out = {"single_s": ours, "single_kernel_s": kernel, "plain_python_s": plain_short * DURATION_S / short_s,
+           "plain_python_measured_s": plain_short, "short_s": short_s,
+           "single_calibrated_s": groups_s, "calibrated_groups": PAPER.spread.groups}
+    del args
     if with_control:
-        pc_short = _best(lambda: bl.python_control_run(PAPER, ctrl, "square", short_s, None), 1)
+        pc_short = _best(lambda: bl.python_control_run(BENCH, ctrl, "square", short_s, None), 1)
         out["python_control_s"] = pc_short * DURATION_S / short_s
         out["python_control_measured_s"] = pc_short
     else:
@@ -89,7 +106,7 @@ def bench_batch(n: int, repeat: int, short_s: float) -> dict:
     t0 = time.perf_counter()
     plan = engine.plan_batch(configs, "lqr", "square", DURATION_S)
     plan_s = time.perf_counter() - t0
-    cols = ("position_m", "position_measured_m", "voltage_V")
+    cols = ("position_m", "position_measured_m", "voltage_V", "temperature_C")
     engine.plan_batch(configs[:2], "lqr", "square", 0.1).run(columns=cols)  # compile / load the cache
     ours = _best(lambda: plan.run(columns=cols), repeat)
     short = engine.plan_batch(configs, "lqr", "square", short_s)
@@ -100,7 +117,7 @@ def bench_batch(n: int, repeat: int, short_s: float) -> dict:
 
 
 def bench_tick(ticks: int = 20000) -> dict:
-    ctrl = make_controller("lqr", PAPER)
+    ctrl = make_controller("lqr", BENCH)
     ctrl.reset()
     pos = 1e-3 * np.sin(np.arange(ticks) * 1e-3)
     ctrl.step(0.0, 1e-3)
@@ -135,7 +152,7 @@ def run(quick: bool = False, with_control: bool = True, batch: int = 1000) -> di
         "numpy_over_batch": out["numpy_s"] / out[key],
         "single_over_c_limit": out["single_s"] / C_SINGLE_S,
         "batch1000_over_c_limit": out["batch1000_s"] / C_BATCH1000_S,
-        "single_ns_per_substep": out["single_s"] / (DURATION_S * PAPER.sim.control_rate_Hz * PAPER.sim.substeps) * 1e9,
+        "single_ns_per_substep": out["single_kernel_s"] / (DURATION_S * BENCH.sim.control_rate_Hz * BENCH.sim.substeps) * 1e9,
         "batch_ns_per_sample_substep": out[key] / (batch_fig["batch_samples"] * DURATION_S
                                                    * PAPER.sim.control_rate_Hz * PAPER.sim.substeps) * 1e9,
     }
@@ -151,8 +168,10 @@ def table(r: dict) -> str:
     pc = r["python_control_s"]
     lines = [
         f"(a) one 80 s square wave (LQR), best of repeats; competitors measured over {r['short_s']:g} s and scaled",
-        f"    ours (simulate)          {r['single_s'] * 1e3:10.1f} ms   {ra['single_ns_per_substep']:.1f} ns/substep,"
+        f"    ours (simulate)          {r['single_s'] * 1e3:10.1f} ms   {ra['single_ns_per_substep']:.1f} ns/substep (kernel),"
         f" {ra['single_over_c_limit']:.2f}x the C limit (10 ms)",
+        f"    ours, kernel only        {r['single_kernel_s'] * 1e3:10.1f} ms   (run_closed_loop, without the set-up)",
+        f"    ours, calibrated bundle  {r['single_calibrated_s'] * 1e3:10.1f} ms   ({r['calibrated_groups']} wire groups)",
         f"    plain Python (.py_func)  {r['plain_python_s']:10.2f} s    {ra['plain_python_over_single']:8.0f}x ours",
         (f"    python-control           {pc:10.2f} s    {ra['python_control_over_single']:8.0f}x ours" if pc is not None
          else "    python-control           (not installed: pip install control)"),

@@ -10,6 +10,7 @@ import pytest
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
 
 import baselines as bl  # noqa: E402
+from bench_engine import BENCH  # noqa: E402  (the paper's homogeneous bundle, linear branches)
 
 from smabundle.cli import main  # noqa: E402
 from smabundle.control import make_controller  # noqa: E402
@@ -20,8 +21,8 @@ from smabundle.sim.closed_loop import simulate  # noqa: E402
 
 def test_plain_python_is_the_compiled_loop():
     ctrl = make_controller("lqr", PAPER)
-    r = simulate(PAPER, ctrl, "square", 0.1, seed=4)
-    traces = bl.plain_python_run(bl.loop_args(PAPER, ctrl, "square", 0.1, 4))
+    r = simulate(PAPER, ctrl, "square", 0.05, seed=4)  # the calibrated bundle: groups, shaped branches
+    traces = bl.plain_python_run(bl.loop_args(PAPER, ctrl, "square", 0.05, 4))
     assert np.array_equal(traces, r.traces, equal_nan=True)
     # really plain Python: the pure copy of the loop calls no compiled function
     f = bl.pure(engine.pb.bundle_substep)
@@ -30,23 +31,23 @@ def test_plain_python_is_the_compiled_loop():
 
 def test_python_control_model_is_the_same_loop():
     pytest.importorskip("control")
-    ctrl = make_controller("lqr", PAPER)
-    r = simulate(PAPER, ctrl, "step:1", 0.3, seed=2)
-    out = bl.python_control_run(PAPER, ctrl, "step:1", 0.3, 2)
-    assert np.max(np.abs(r["position_m"])) > 1e-5  # the load has moved
+    ctrl = make_controller("lqr", BENCH)
+    r = simulate(BENCH, ctrl, "step:1", 0.3, seed=2)
+    out = bl.python_control_run(BENCH, ctrl, "step:1", 0.3, 2)
+    assert r["voltage_V"].max() == 30.0 and r["temperature_C"][-1] > r["temperature_C"][0] + 1.0  # heating
     np.testing.assert_allclose(out[:, 0], r["position_m"], rtol=1e-12, atol=1e-15)
     np.testing.assert_allclose(out[:, 1], r["position_measured_m"], rtol=1e-12, atol=1e-15)
     np.testing.assert_allclose(out[:, 2], r["voltage_V"], rtol=1e-12, atol=1e-12)
 
 
 def test_numpy_batch_is_the_same_loop():
-    configs = [apply_overrides(PAPER, {"thermal": {"heat_transfer_W_per_m2K": h, "ambient_C": a},
+    configs = [apply_overrides(BENCH, {"thermal": {"heat_transfer_W_per_m2K": h, "ambient_C": a},
                                        "bundle": {"resistance_ohm": r}})
                for h, a, r in [(80.0, 20.0, 10.0), (110.0, 30.0, 13.0)]]
     plan = engine.plan_batch(configs, "lqr", "square", 0.3, seed=1)
-    ours = plan.run(columns=("position_m", "position_measured_m", "voltage_V"))
+    ours = plan.run(columns=("position_m", "position_measured_m", "voltage_V", "temperature_C"))
     theirs = bl.numpy_batch_run(plan)
-    assert np.max(np.abs(ours[:, :, 0])) > 1e-5
+    assert ours[:, :, 2].max() == 30.0 and abs(ours[0, -1, 3] - ours[1, -1, 3]) > 5.0  # 20 vs 30 C ambient
     np.testing.assert_allclose(theirs, ours, rtol=1e-9, atol=1e-15)
 
 

@@ -27,8 +27,9 @@ def test_aliases_and_fields():
     ("wire_spread=0:2", "spread.groups=1"),
 ])
 def test_bad_vary(item, match):
+    homogeneous = apply_overrides(PAPER, {"spread": {"groups": 1}})
     with pytest.raises(ParameterError, match=match):
-        parse_vary(item, PAPER)
+        parse_vary(item, homogeneous)
 
 
 def test_latin_hypercube_one_point_per_stratum_and_seeded():

@@ -8,7 +8,6 @@ test-only dependency, imported only here.
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import sys
 from pathlib import Path
@@ -28,11 +27,12 @@ def _benchmarks_dir() -> Path:
 
 def load_bench():
     """The ``benchmarks/bench_engine.py`` module."""
-    d = _benchmarks_dir()
-    spec = importlib.util.spec_from_file_location("smabundle_bench_engine", d / "bench_engine.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    d = str(_benchmarks_dir())
+    if d not in sys.path:
+        sys.path.insert(0, d)
+    import bench_engine  # one module name, so numba's cache of its kernels stays valid
+
+    return bench_engine
 
 
 def run(args) -> int:
