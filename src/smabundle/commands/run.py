@@ -45,7 +45,7 @@ def build(args):
     if not 0 <= spin_us <= 1e6 * period:
         raise ConfigError(f"--spin-us {args.spin_us!r} must be in 0..{1e6 * period:g} (one period)")
     clock = MonotonicClock(spin_s=spin_us * 1e-6)
-    options = {"baud": args.baud, "seed": args.seed, "noise": not args.no_noise}
+    options = {"baud": args.baud, "seed": args.seed, "noise": not args.no_noise, "poll": args.poll}
     if args.timeout_ms is not None:
         if not args.timeout_ms > 0:
             raise ConfigError(f"--timeout-ms {args.timeout_ms!r} must be positive")
@@ -125,6 +125,9 @@ def register(subparsers) -> None:
                    help="position fed to the controller (default: the 25 Hz Butterworth-filtered one)")
     p.add_argument("--timeout-ms", type=float, metavar="MS",
                    help="serial: longest wait for a measurement each tick (default 60 %% of a period)")
+    p.add_argument("--poll", action="store_true",
+                   help="serial: busy-poll for each reply instead of sleeping (less wake-up latency, "
+                        "one core busy during the round trip)")
     p.add_argument("--max-overruns", type=int, default=10, metavar="N",
                    help="overrun ticks in a row that fault the run; 0: skip only (default 10)")
     p.add_argument("--stuck-s", type=float, default=0.5, metavar="S",

@@ -69,7 +69,8 @@ def _create_serial(arg, ctx: BackendContext) -> Backend:
     # a timeout fault after 15 ms without a fresh measurement (at least 3 ticks): far shorter
     # than the bundle's thermal time constant (about a second), longer than a scheduling hiccup
     max_missed = max(3, math.ceil(0.015 * ctx.rate_hz - 1e-9))
-    return SerialBackend(arg, baud=opts.get("baud", 115200), timeout_s=timeout_s, max_missed=max_missed)
+    return SerialBackend(arg, baud=opts.get("baud", 115200), timeout_s=timeout_s, max_missed=max_missed,
+                         poll=bool(opts.get("poll", False)))
 
 
 BACKENDS: dict[str, BackendSpec] = {

@@ -44,6 +44,10 @@ class SerialBackend(Backend):
         ``crc_burst`` bad CRCs within ``crc_window`` ticks make a ``checksum`` fault.
     connect_timeout_s : float
         Wait for the ident reply at ``open()``, s.
+    poll : bool
+        Busy-poll for the reply instead of sleeping in ``select``: no wake-up latency of the
+        OS (milliseconds, at times, on a loaded virtual machine), at the price of one core
+        busy for the round trip of every tick.
     """
 
     name = "serial"
@@ -57,6 +61,7 @@ class SerialBackend(Backend):
         crc_burst: int = 3,
         crc_window: int = 50,
         connect_timeout_s: float = 2.0,
+        poll: bool = False,
     ) -> None:
         if not port:
             raise ConfigError("the serial backend needs a port: --backend serial:PORT")
@@ -74,6 +79,7 @@ class SerialBackend(Backend):
         self.crc_burst = crc_burst
         self.crc_window = crc_window
         self.connect_timeout_s = connect_timeout_s
+        self.poll = bool(poll)
         self.decoder = pr.FrameDecoder()
         self.ser = None
         self.seq = 0
@@ -94,17 +100,21 @@ class SerialBackend(Backend):
         return FaultError(kind, message, port=self.port, **values)
 
     def _receive(self, want_type: int, want_seq: int, timeout_s: float):
-        """Wait for a frame of a type and seq; returns it or None (timeout or CRC loss)."""
+        """Wait for a frame of a type and seq; returns it or None (timeout or CRC loss).
+
+        Reads with ``select`` and non-blocking reads only: no ``in_waiting`` (its ioctl takes
+        the tty's termios lock for writing, which waits on the kernel worker that moves pty
+        data, and that worker runs at normal priority).
+        """
         ser = self.ser
         fd = ser.fileno()
         end = time.perf_counter() + timeout_s
         crc_before = self.decoder.crc_errors
         while True:
             try:
-                n = ser.in_waiting
-                data = ser.read(n) if n else b""
+                data = ser.read(4096)  # timeout=0: what is there now; EIO/hang-up raise
             except Exception as exc:  # SerialException, OSError: the device is gone
-                raise self._fault("disconnect", f"serial port {self.port} failed: {exc}") from exc
+                raise self._fault("disconnect", f"serial port {self.port} disconnected: {exc}") from exc
             if data:
                 for frame in self.decoder.feed(data):
                     if frame.type == want_type and frame.seq == want_seq:
@@ -114,17 +124,12 @@ class SerialBackend(Backend):
             remaining = end - time.perf_counter()
             if remaining <= 0:
                 return None
+            if self.poll:
+                continue  # busy-poll: no wake-up latency, one core busy during the round trip
             try:
-                ready, _, _ = select.select([fd], [], [], remaining)
+                select.select([fd], [], [], remaining)
             except (OSError, ValueError) as exc:
                 raise self._fault("disconnect", f"serial port {self.port} failed: {exc}") from exc
-            if ready:
-                try:
-                    if ser.in_waiting == 0:
-                        # readable with nothing to read: the other end hung up
-                        ser.read(1)
-                except Exception as exc:
-                    raise self._fault("disconnect", f"serial port {self.port} disconnected: {exc}") from exc
 
     def _send(self, data: bytes) -> None:
         try:
