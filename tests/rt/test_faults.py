@@ -162,10 +162,11 @@ def fw_zero_at(fw, fault_tick):
     assert fw.command_log[-1][1] == 0.0
 
 
-def test_clean_serial_run_and_single_losses(tmp_path, firmware):
+@pytest.mark.parametrize("poll", [False, True])
+def test_clean_serial_run_and_single_losses(tmp_path, firmware, poll):
     # one dropped reply and one corrupted reply: stale samples, no fault
     fw, port = firmware("drop@50:1", "corrupt@80:1")
-    res, backend = serial_run(tmp_path, port, duration_s=3.0)
+    res, backend = serial_run(tmp_path, port, duration_s=3.0, poll=poll)
     assert res.fault is None and res.ticks == 600
     run = read_log(tmp_path / "run.log")
     assert list(np.flatnonzero(run["stale"])) == [49, 79]  # request 0 is open()'s warm-up sample
@@ -272,3 +273,23 @@ def test_unexpected_exception_in_a_backend_is_an_internal_fault(tmp_path):
     run = assert_fault_run(tmp_path / "run.log", "internal", 12)
     assert "Traceback" in run.fault["values"]["traceback"]
     zero_in_fault_tick(rig, 12)  # the read of tick 12 raised: the 0 V write follows it
+
+
+def test_late_tick_waits_less(firmware):
+    """A tick that began late waits that much less for its reply (down to 20 % of the timeout)."""
+    import time
+
+    fw, port = firmware("drop@1:2")
+    b = SerialBackend(port, timeout_s=0.05)
+    b.open()
+    try:
+        b.tick_started(0.03)
+        t = time.perf_counter()
+        assert b.read().stale
+        assert 0.015 <= time.perf_counter() - t < 0.03  # 50 ms - 30 ms late = 20 ms
+        b.tick_started(0.2)
+        t = time.perf_counter()
+        assert b.read().stale
+        assert 0.009 <= time.perf_counter() - t < 0.025  # floor: 20 % of 50 ms
+    finally:
+        b.close()
