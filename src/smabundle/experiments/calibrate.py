@@ -370,8 +370,8 @@ def _main(argv=None) -> int:
     cc = fit_clausius_clapeyron(fits)
     print(f"   Clausius-Clapeyron: C_A {cc['austenite_Pa_per_K'] / 1e6:.2f} MPa/K, "
           f"C_M {cc['martensite_Pa_per_K'] / 1e6:.2f} MPa/K")
-    shape = fitted_shape(fits)
-    print("   shape used:", {k: round(v, 4) for k, v in shape.items()})
+    shape = {k: _round_sig(v) for k, v in fitted_shape(fits).items()}
+    print("   shape used (mean of the two fits, 3 digits):", shape)
     if not args.quick:
         print("\n2. candidates alone (LQR 1 mm step, noise on, seed 0)")
         print("| candidate | rise 0.1-0.9 mm (s) | force (kg) | hold (V) | SSE (%) |")
@@ -381,13 +381,24 @@ def _main(argv=None) -> int:
     print("\n3. calibration of the extra heat capacity for the 0.53 s rise (LQR)")
     base = calibration_base(shape)
     f, m = calibrate_extra_heat_capacity(base)
-    print(f"   extra_heat_capacity_fraction = {f:.3f}")
-    print("| configuration | rise 0.1-0.9 mm (s) | force (kg) | hold (V) | SSE (%) |")
+    f = round(f, 2)
+    print(f"   extra_heat_capacity_fraction = {f:.2f}")
+    print("| configuration (cumulative) | rise 0.1-0.9 mm (s) | force (kg) | hold (V) | SSE (%) |")
     print("|---|---|---|---|---|")
-    print(_row("homogeneous (before)", step_metrics(homogeneous_config())))
-    print(_row("calibrated, LQR", m))
-    cal = apply_overrides(base, {"spread": {"extra_heat_capacity_fraction": f}})
-    print(_row("calibrated, H2", step_metrics(cal, "h2")))
+    h = homogeneous_config()
+    ladder = [
+        ("homogeneous, Table 1 (before)", h),
+        ("+ fitted branch shape", apply_overrides(h, {"wire": dict(shape)})),
+        ("+ spread (R 5 %, h 10 %, T 3 K, G = 12)",
+         apply_overrides(h, {"wire": dict(shape), "spread": dict(CALIBRATION_SPREAD)})),
+        ("+ h 110, ambient 20 C", base),
+        (f"+ extra heat capacity {f:.2f} (calibrated), LQR",
+         apply_overrides(base, {"spread": {"extra_heat_capacity_fraction": f}})),
+    ]
+    for name, cfg in ladder:
+        print(_row(name, step_metrics(cfg)))
+    cal = ladder[-1][1]
+    print(_row(f"+ extra heat capacity {f:.2f} (calibrated), H2", step_metrics(cal, "h2")))
     print(_row("PAPER as stored, LQR", step_metrics(PAPER)))
     print(_row("PAPER as stored, H2", step_metrics(PAPER, "h2")))
     return 0
