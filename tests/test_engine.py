@@ -58,7 +58,7 @@ def test_block_size_and_padding_do_not_change_samples():
     configs = _configs() * 3  # 9 samples: blocks of 4 leave a padded block
     plan = engine.plan_batch(configs, "lqr", "step:1", 0.5)
     a = plan.run(columns=("position_m", "voltage_V"), block=4)
-    b = plan.run(columns=("position_m", "voltage_V"), block=1)
+    b = plan.run(columns=("position_m", "voltage_V"), block=1, parallel=False)
     assert a.shape == (9, 100, 2)
     assert np.array_equal(a, b)
     assert np.array_equal(a[0], a[3]) and np.array_equal(a[2], a[8])

@@ -222,6 +222,18 @@ def run_blocks(groups, body, groups_rows, body_rows, amp, temperature, fraction,
                   reference_m, noise, substeps, dt_s, slots, traces[b])
 
 
+@numba.njit(cache=True)
+def run_blocks_serial(groups, body, groups_rows, body_rows, amp, temperature, fraction, mech,
+                      sp, sos, zi_unit, zi, kind, cparams, cstate, reference_m, noise,
+                      substeps, dt_s, slots, traces):
+    """:func:`run_blocks` in this thread only (for worker processes and Dask tasks, whose
+    parallelism is across tasks: no numba thread pool is entered)."""
+    for b in range(groups.shape[0]):
+        run_block(groups[b], body[b], groups_rows[b], body_rows[b], amp[b], temperature[b],
+                  fraction[b], mech[b], sp, sos, zi_unit, zi[b], kind, cparams, cstate[b],
+                  reference_m, noise, substeps, dt_s, slots, traces[b])
+
+
 # ------------------------------------------------------------------- Python side
 
 
@@ -283,7 +295,7 @@ class BatchPlan:
         return self.groups_rows.shape[0]
 
     def run(self, start: int = 0, stop: int | None = None, columns: Sequence[str] | None = None,
-            block: int = BLOCK) -> np.ndarray:
+            block: int = BLOCK, parallel: bool = True) -> np.ndarray:
         """Run samples ``start:stop``; return their traces, shape (stop - start, n, len(columns)).
 
         Parameters
@@ -293,7 +305,9 @@ class BatchPlan:
         columns : sequence of str, optional
             Trace columns to keep (default: all of :data:`~smabundle.sim.result.COLUMNS`).
         block : int
-            Samples per block (sample-innermost slab); blocks run in parallel.
+            Samples per block (sample-innermost slab).
+        parallel : bool
+            Run the blocks on numba's threads (every core); False: in this thread only.
         """
         stop = self.samples if stop is None else stop
         if not 0 <= start < stop <= self.samples:
@@ -305,7 +319,7 @@ class BatchPlan:
                 raise ParameterError(f"trace column {name!r} is not known; expected one of {', '.join(COLUMNS)}")
             slots[COL[name]] = j
         count = stop - start
-        threads = numba.get_num_threads()
+        threads = numba.get_num_threads() if parallel else 1
         B = max(1, min(int(block), math.ceil(count / threads)))
         nb = math.ceil(count / B)
         idx = np.minimum(np.arange(nb * B) + start, stop - 1)  # pad with copies of the last sample
@@ -324,7 +338,8 @@ class BatchPlan:
         cstate = np.zeros((nb, B, self.controller.state.shape[0]))
         n = self.n_ticks
         traces = np.zeros((nb, B, n, len(cols)))
-        run_blocks(groups, body, groups_rows, body_rows, amp, temperature, fraction, mech,
+        kernel = run_blocks if parallel else run_blocks_serial
+        kernel(groups, body, groups_rows, body_rows, amp, temperature, fraction, mech,
                    self.sp, self.sos, self.zi_unit, zi, int(self.controller.kind),
                    np.ascontiguousarray(self.controller.params, dtype=np.float64), cstate,
                    self.reference_m, self.noise_z, self.substeps, self.dt_s, slots, traces)

@@ -11,10 +11,11 @@ with the number of samples.
 Where the chunks run:
 
 * ``workers=1``: in this process (the engine's blocks on every core through numba's threads);
-* ``workers=K > 1``: K local processes, one numba thread each (the metrics then run
-  in parallel as well);
+* ``workers=K > 1``: K local processes, each running its chunks in one thread (the
+  metrics then run in parallel as well);
 * ``scheduler="tcp://HOST:PORT"``: the tasks of an existing Dask cluster
-  (``dask.distributed``), one task per chunk.
+  (``dask.distributed``), one task per chunk, each in its worker thread (no numba
+  thread pool is entered, so a worker may run several tasks at once).
 """
 
 from __future__ import annotations
@@ -47,7 +48,7 @@ class ChunkTask:
     seed: int
     noise: bool
     design_config: Config
-    threads: int = 0  # numba threads in the worker; 0 = leave as is
+    parallel: bool = True  # the engine's blocks on numba's threads (False: worker processes, Dask tasks)
 
 
 def run_chunk(task: ChunkTask) -> list[dict]:
@@ -55,14 +56,10 @@ def run_chunk(task: ChunkTask) -> list[dict]:
     from ..sim import engine
     from ..sim.references import parse_reference
 
-    if task.threads > 0:
-        import numba
-
-        numba.set_num_threads(min(task.threads, numba.config.NUMBA_NUM_THREADS))
     spec, duration = EXPERIMENTS[task.experiment]
     plan = engine.plan_batch(list(task.configs), task.controller, parse_reference(spec), duration,
                              seed=task.seed, noise=task.noise, design_config=task.design_config)
-    traces = plan.run(columns=engine.METRIC_COLUMNS)
+    traces = plan.run(columns=engine.METRIC_COLUMNS, parallel=task.parallel)
     g = task.design_config.load.gravity_m_per_s2
     return [result_metrics(plan.result(traces[i], i, engine.METRIC_COLUMNS), g) for i in range(plan.samples)]
 
@@ -101,10 +98,10 @@ class SweepResult:
     elapsed_s: float
 
 
-def _tasks(configs, controller, experiment, seed, noise, base, chunk, threads):
+def _tasks(configs, controller, experiment, seed, noise, base, chunk, parallel):
     out = []
     for lo in range(0, len(configs), chunk):
-        out.append(ChunkTask(tuple(configs[lo:lo + chunk]), controller, experiment, seed, noise, base, threads))
+        out.append(ChunkTask(tuple(configs[lo:lo + chunk]), controller, experiment, seed, noise, base, parallel))
     return out
 
 
@@ -213,11 +210,11 @@ def run_sweep(
     t0 = time.perf_counter()
     bar = Progress(len(configs), progress)
     if scheduler is not None:
-        tasks = _tasks(configs, controller, experiment, int(seed), noise, base, chunk, 0)
+        tasks = _tasks(configs, controller, experiment, int(seed), noise, base, chunk, False)
         chunks = _run_dask(tasks, scheduler, bar)
     else:
         per = min(chunk, max(1, math.ceil(len(configs) / workers)))
-        tasks = _tasks(configs, controller, experiment, int(seed), noise, base, per, 1 if workers > 1 else 0)
+        tasks = _tasks(configs, controller, experiment, int(seed), noise, base, per, workers == 1)
         chunks = _run_local(tasks, min(workers, len(tasks)), bar)
     metrics = [m for c in chunks for m in c]
     summary = summarize(metrics, values, names, controller, experiment, worst=worst)
