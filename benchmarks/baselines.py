@@ -31,7 +31,7 @@ from smabundle.sim import filters
 from smabundle.sim import sensors as sn
 from smabundle.sim.filters import butterworth_sos, steady_state_zi
 from smabundle.sim.references import parse_reference
-from smabundle.sim.result import COL, COLUMNS
+from smabundle.sim.result import COLUMNS
 
 # ------------------------------------------------------------ plain Python
 

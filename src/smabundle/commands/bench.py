@@ -40,7 +40,7 @@ def run(args) -> int:
         raise ConfigError(f"--samples {args.samples} must be >= 1")
     bench = load_bench()
     try:
-        import control  # noqa: F401
+        import control  # noqa: F401  (availability check only)
         with_control = True
     except ImportError:
         with_control = False
