@@ -269,6 +269,8 @@ class RigFirmware:
                 self._watchdog()
         finally:
             self.close()
+            if threading.current_thread() is threading.main_thread():
+                gc.unfreeze()
             if gc_was_enabled:
                 gc.enable()
         return self.requests

@@ -331,7 +331,8 @@ def run_loop(
                     pass
                 fault = Fault.make(exc.kind, exc.message, k, t_s, **exc.values)
                 if append is not None:
-                    row = _row(k, t_s, r, sample, nan, nan, nan, nan, req, 0.0, t_wake - deadline, nan, now() - t_wake, 0)
+                    row = _row(k, t_s, r, sample, pos_f, force_f, cur_f, est, req, 0.0, t_wake - deadline, nan,
+                               now() - t_wake, 0)
                     append(row)
                     log.fault(fault)
                 period_error[k] = t_wake - deadline
@@ -389,6 +390,7 @@ def run_loop(
         finally:
             if guard is not None:
                 guard.__exit__(None, None, None)
+            gc.unfreeze()
             if gc_was_enabled:
                 gc.enable()
     timing = TimingReport.from_arrays(period_error, compute, busy, overruns, worst_run, rate_hz)
