@@ -147,6 +147,8 @@ def compute_per_tick(n: int = 20000) -> dict:
     ns = time.perf_counter_ns
     samples = np.empty(n)
     for i in range(n):
+        if i % 500 == 0:
+            time.sleep(0.002)
         t = ns()
         empty(1e-3, 1e-3)
         samples[i] = ns() - t
@@ -162,6 +164,8 @@ def compute_per_tick(n: int = 20000) -> dict:
         step = ctrl.step
         fp, ff, fc = filters
         for i in range(n):
+            if i % 500 == 0:
+                time.sleep(0.002)  # like the loop, yield now and then (SCHED_FIFO throttles a 100 % spinner)
             t = ns()
             p = fp.step(ys[i])
             ff.step(48.9)

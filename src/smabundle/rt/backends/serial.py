@@ -102,9 +102,9 @@ class SerialBackend(Backend):
     def _receive(self, want_type: int, want_seq: int, timeout_s: float):
         """Wait for a frame of a type and seq; returns it or None (timeout or CRC loss).
 
-        Reads with ``select`` and non-blocking reads only: no ``in_waiting`` (its ioctl takes
-        the tty's termios lock for writing, which waits on the kernel worker that moves pty
-        data, and that worker runs at normal priority).
+        Reads with ``select`` and non-blocking reads only: no ``in_waiting`` (its TIOCINQ
+        ioctl takes the tty's termios lock for writing, so it can wait on the kernel worker
+        that moves pty data, which runs at normal priority).
         """
         ser = self.ser
         fd = ser.fileno()
