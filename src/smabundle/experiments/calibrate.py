@@ -213,8 +213,8 @@ CANDIDATES: tuple[Candidate, ...] = (
     Candidate("transformation temperatures 3 K", _spread(transformation_temp_std_K=3.0),
               "Dynalloy lot spread of As/Af (~ +-3-5 K)"),
     Candidate("transformation temperatures 8 K", _spread(transformation_temp_std_K=8.0),
-              "lot spread plus stress non-uniformity between wires (slack of +-0.3 mm at "
-              "8 MPa/K, Clausius-Clapeyron fitted below)"),
+              "lot spread plus stress non-uniformity between wires (a slack of +-0.6 mm "
+              "is +-56 MPa, +-7 K at the fitted 8 MPa/K)"),
     Candidate("Clausius-Clapeyron 8 MPa/K + temperatures 8 K",
               {**_spread(transformation_temp_std_K=8.0),
                "wire": {"cc_slope_austenite_Pa_per_K": 8e6, "cc_slope_martensite_Pa_per_K": 8e6}},
