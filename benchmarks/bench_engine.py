@@ -2,8 +2,8 @@
 
 Cases (the 80 s square wave of Fig. 6 with the observer-based LQR, 4.99 kg, sensor noise on):
 
-The plant is the paper's homogeneous bundle (:data:`BENCH`: one wire group, linear
-branches), the plant of the issue's compiled-C limit; the calibrated default bundle
+The plant is the paper's homogeneous bundle (:data:`BENCH` = ``params.HOMOGENEOUS``: one wire
+group, linear branches), the plant of the issue's compiled-C limit; the calibrated default bundle
 (``spread.groups`` groups, shaped branches) is timed too, for the single run.
 
 (a) one run: ``simulate`` vs the same loop as plain Python (the kernels' ``.py_func``)
@@ -38,7 +38,7 @@ import baselines as bl  # noqa: E402
 
 from smabundle.control import kernels as ck  # noqa: E402
 from smabundle.control.factory import make_controller  # noqa: E402
-from smabundle.params import PAPER, apply_overrides  # noqa: E402
+from smabundle.params import HOMOGENEOUS, PAPER  # noqa: E402
 from smabundle.sim import engine  # noqa: E402
 from smabundle.sim import closed_loop as cl  # noqa: E402
 from smabundle.sim.closed_loop import simulate  # noqa: E402
@@ -49,12 +49,11 @@ C_SINGLE_S = 0.010
 C_BATCH1000_S = 1.8
 DURATION_S = 80.0
 VARY = ("h=80:110", "R=10:13", "ambient=20:30")
-#: the benchmark plant: the paper's homogeneous bundle (one wire group, the linear branches
-#: of Eq. 4-5), the plant of the issue's compiled-C limit; the calibrated default bundle
-#: (``spread.groups`` groups, shaped branches) costs about ``groups`` times more per substep
-BENCH = apply_overrides(PAPER, {"spread": {"groups": 1},
-                                "wire": {"branch_toe_width_K": 0.0, "branch_toe_fraction": 0.0,
-                                         "branch_tail_width_K": 0.0, "branch_tail_fraction": 0.0}})
+#: the benchmark plant: the paper's homogeneous bundle (Table 1 as printed: one wire group,
+#: the linear branches of Eq. 4-5, h = 100, 25 C; ``params.HOMOGENEOUS``), the plant of the
+#: issue's compiled-C limit; the calibrated default bundle (``PAPER``: ``spread.groups``
+#: groups, shaped branches) costs about ``groups`` times more per substep
+BENCH = HOMOGENEOUS
 
 
 def _best(fn, repeat: int) -> float:
