@@ -87,3 +87,12 @@ def test_candidates_name_their_source():
     names = [c.name for c in cb.CANDIDATES]
     assert len(set(names)) == len(names)
     assert dataclasses.is_dataclass(cb.CANDIDATES[0])
+
+
+@pytest.mark.parametrize("spread_seed", [1, 2, 3])
+def test_rise_time_holds_for_other_spread_draws(spread_seed):
+    """The step figures do not hang on the stored draw of the spread (spread.seed = 0)."""
+    m = cb.step_metrics(cb.apply_overrides(PAPER, {"spread": {"seed": spread_seed}}))
+    assert m["rise_time_s"] == pytest.approx(PUBLISHED_RISE_S, rel=0.2)
+    assert 4.9 <= m["force_min_kg"] and m["force_max_kg"] <= 5.5
+    assert 12.0 <= m["hold_voltage_V"] <= 18.0
