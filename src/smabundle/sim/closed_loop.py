@@ -83,19 +83,24 @@ def _plant_outputs(plant_kind, groups, body, temperature, fraction, mech, lin, l
 
 
 @numba.njit(cache=True)
-def control_tick(k, pout, sp, sos, zi_unit, zi, amp, kind, cparams, cstate, noise, reference_m, meas, row):
+def filters_start(pout, sp, zi_unit, zi):
+    """Start the three filters in the steady state of the noise-free readings of ``pout``."""
+    sos_reset(zi[sn.CH_POSITION], zi_unit, sn.measure_position_m(sp, pout[pb.O_DISPLACEMENT], 0.0))
+    sos_reset(zi[sn.CH_FORCE], zi_unit, sn.measure_force_N(sp, pout[pb.O_FORCE], 0.0))
+    sos_reset(zi[sn.CH_CURRENT], zi_unit, sn.measure_current_A(sp, pout[pb.O_CURRENT], 0.0))
+
+
+@numba.njit(cache=True)
+def control_tick(k, pout, sp, sos, zi, amp, kind, cparams, cstate, noise, reference_m, meas, row):
     """One control tick after the plant outputs ``pout`` of tick ``k``; returns the bundle voltage (V).
 
-    The sensor chain with its filters (started in the steady state of the first
-    noise-free readings at ``k = 0``), the controller kernel and the amplifier;
+    The sensor chain with its filters, the controller kernel and the amplifier;
     fills ``row`` (columns of :data:`~smabundle.sim.result.COLUMNS`) except
     ``power_W``. Shared by :func:`run_closed_loop` and the batch engine
-    (:mod:`smabundle.sim.engine`), so both run the same tick.
+    (:mod:`smabundle.sim.engine`), so both run the same tick. The caller starts
+    the filters at ``k = 0`` (:func:`filters_start`; kept out of this function
+    so that LLVM inlines the whole tick: 2.7x faster).
     """
-    if k == 0:  # filters start in the steady state of the first noise-free readings
-        sos_reset(zi[sn.CH_POSITION], zi_unit, sn.measure_position_m(sp, pout[pb.O_DISPLACEMENT], 0.0))
-        sos_reset(zi[sn.CH_FORCE], zi_unit, sn.measure_force_N(sp, pout[pb.O_FORCE], 0.0))
-        sos_reset(zi[sn.CH_CURRENT], zi_unit, sn.measure_current_A(sp, pout[pb.O_CURRENT], 0.0))
     sn.sensor_tick(sp, sos, zi, pout[pb.O_DISPLACEMENT], pout[pb.O_FORCE], pout[pb.O_CURRENT],
                    noise[k, 0], noise[k, 1], noise[k, 2], meas)
     request = ck.controller_step(kind, cparams, cstate, meas[3], reference_m[k])
@@ -158,9 +163,10 @@ def run_closed_loop(
     ts = dt_s * substeps
     for k in range(n):
         _plant_outputs(plant_kind, groups, body, temperature, fraction, mech, lin, lin_state, voltage, pout)
+        if k == 0:  # filters start in the steady state of the first noise-free readings
+            filters_start(pout, sp, zi_unit, zi)
         row = traces[k]
-        voltage = control_tick(k, pout, sp, sos, zi_unit, zi, amp, kind, cparams, cstate, noise,
-                               reference_m, meas, row)
+        voltage = control_tick(k, pout, sp, sos, zi, amp, kind, cparams, cstate, noise, reference_m, meas, row)
 
         if plant_kind == PLANT_NONLINEAR:
             row[_T_POWER] = pb.bundle_power_W(voltage, groups, body)

@@ -7,7 +7,8 @@ plant's own scalar composition of one wire group's step) and
 :func:`smabundle.plant.mechanics.load_step` (Eq. 31) for every sample, and per
 control tick :func:`smabundle.plant.bundle.bundle_outputs` and
 :func:`smabundle.sim.closed_loop.control_tick` (sensor chain, filters,
-controller kernel, amplifier: the very function the single run calls), in the
+controller kernel, amplifier: the very function the single run calls; the filters
+started by :func:`~smabundle.sim.closed_loop.filters_start` at the first tick), in the
 same order as the single run, so every sample is bit-identical to
 :func:`smabundle.sim.closed_loop.simulate` of that sample's configuration
 (``tests/test_engine.py``).
@@ -46,7 +47,7 @@ from ..params import Config
 from ..plant import bundle as pb
 from ..plant.mechanics import load_step
 from . import sensors as sn
-from .closed_loop import control_tick, draw_noise
+from .closed_loop import control_tick, draw_noise, filters_start
 from .filters import butterworth_sos, steady_state_zi
 from .references import Reference, parse_reference
 from .result import COL, COLUMNS, SimResult
@@ -198,7 +199,10 @@ def run_block(groups, body, groups_rows, body_rows, amp, temperature, fraction, 
             m1[0] = mech[0, s]
             m1[1] = mech[1, s]
             pb.bundle_outputs(t1, f1, m1, voltage[s], grow, brow, pout)
-            v = control_tick(k, pout, sp, sos, zi_unit, zi[s], amp[s], kind, cparams, cstate[s], noise,
+            zs = zi[s]
+            if k == 0:  # filters start in the steady state of the first noise-free readings
+                filters_start(pout, sp, zi_unit, zs)
+            v = control_tick(k, pout, sp, sos, zs, amp[s], kind, cparams, cstate[s], noise,
                              reference_m, meas, values)
             voltage[s] = v
             wire_voltage[s] = v / brow[pb.B_SERIES]
