@@ -8,17 +8,18 @@ from scipy.signal import cont2discrete
 
 from smabundle.errors import ParameterError
 from smabundle.linear import LinearModel, design_model, discretize
-from smabundle.params import PAPER, resolve_config
+from smabundle.params import HOMOGENEOUS, PAPER, resolve_config
 
 W = PAPER.wire
 
 
 def test_continuous_matrices_closed_forms():
-    m = design_model(PAPER)
+    """Table 1 literally (h = 100 W/(m^2 K)): the closed forms of Eq. (37)-(39)."""
+    m = design_model(HOMOGENEOUS)
     # A = -h Aa/(rho c Vv) = -4 h/(rho c d) for a cylinder (ends neglected)
     assert m.A[0, 0] == pytest.approx(-4 * 100.0 / (6450 * 2695 * 150e-6), rel=1e-12)
     mass_total = 6450 * 48 * math.pi * (75e-6) ** 2 * 0.305
-    R = PAPER.bundle_resistance_ohm
+    R = HOMOGENEOUS.bundle_resistance_ohm
     # u = command^2, bundle voltage = Ka * command: B = Ka^2 / (rho c Vv R)
     assert m.B[0, 0] == pytest.approx(10.0**2 / (mass_total * 2695 * R), rel=1e-12)
     assert m.C[0, 0] == pytest.approx(1.525, rel=1e-12)  # L0 H/(Af - As) in mm/K, Eq. (39)
@@ -29,14 +30,16 @@ def test_continuous_matrices_closed_forms():
 
 
 def test_model_matches_the_plant_steady_state_single_phase():
-    """Below As the nonlinear plant is exactly the single-phase linear model."""
+    """Below As the homogeneous nonlinear plant (linear branches, no extra heat capacity)
+    is exactly the single-phase linear model."""
     from smabundle.sim.integrate import simulate_openloop
 
-    m = design_model(PAPER, heat_capacity="single")
+    cfg = HOMOGENEOUS
+    m = design_model(cfg, heat_capacity="single")
     command_V = 0.8  # 8 V on the bundle
     x_ss = -m.B[0, 0] * command_V**2 / m.A[0, 0]
-    r = simulate_openloop(PAPER, command_V * PAPER.rig.amplifier_gain, 15.0)
-    assert r.temperature_C[-1] - PAPER.thermal.ambient_C == pytest.approx(x_ss, rel=1e-9)
+    r = simulate_openloop(cfg, command_V * cfg.rig.amplifier_gain, 15.0)
+    assert r.temperature_C[-1] - cfg.thermal.ambient_C == pytest.approx(x_ss, rel=1e-9)
 
 
 def test_options_and_the_papers_printed_B():

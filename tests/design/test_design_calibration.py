@@ -106,7 +106,7 @@ def test_paper_model_is_the_linear_model_of_eq37(lqr):
 
 
 def test_table1_gains_from_the_scalar_closed_form():
-    """Table 1 literally: C = L0 H / (Af - As) = 1.525 mm/K, h = 100, R from the resistivity."""
+    """Table 1 literally: C = L0 H / (Af - As) = 1.525 mm/K, the configuration's h, R from the resistivity."""
     d = controller_design("lqr", "table1")
     w = PAPER.wire
     C = w.length_m * w.max_transformation_strain / (w.austenite_finish_C - w.austenite_start_C) * 1e3
@@ -116,7 +116,8 @@ def test_table1_gains_from_the_scalar_closed_form():
     Aa = n * math.pi * w.diameter_m * w.length_m
     mc = w.density_kg_per_m3 * 2695.0 * Vv
     R = w.resistivity_ohm_m * w.length_m / (math.pi * w.diameter_m**2 / 4) * 6 / 8
-    a_c = -100.0 * Aa / mc
+    h = PAPER.thermal.heat_transfer_W_per_m2K
+    a_c = -h * Aa / mc
     ad = math.exp(a_c * 0.005)
     bd = 100.0 / (mc * R) * math.expm1(a_c * 0.005) / a_c
     q, r = 50.0 * C * C, 0.1
