@@ -8,8 +8,9 @@ from smabundle.cli import main
 
 
 def test_reproduce_smoke(tmp_path, capsys):
+    # a quarter of each experiment: the calibrated bundle starts to move ~1 s after the step
     out = tmp_path / "repro"
-    assert main(["reproduce", "--out", str(out), "--duration-scale", "0.1"]) == 0
+    assert main(["reproduce", "--out", str(out), "--duration-scale", "0.25"]) == 0
     err = capsys.readouterr().err
     assert "[9/9] pid square" in err and "published figures reproduced" in err
     metrics = json.loads((out / "metrics.json").read_text())

@@ -7,7 +7,7 @@ import pytest
 
 from smabundle.control import ObserverServo
 from smabundle.errors import ParameterError
-from smabundle.params import PAPER
+from smabundle.params import HOMOGENEOUS, PAPER
 from smabundle.sim import closed_loop as cl
 from smabundle.sim.closed_loop import simulate
 
@@ -108,16 +108,20 @@ def test_design_library_servo_on_its_model(method, paper_design):
 
 def test_filtered_noise_level_at_rest(paper_design):
     """At rest (0 mm, below As) the controller sees the transducer noise through the filter:
-    std = sigma * sqrt(sum h_k^2), h the Butterworth impulse response (scipy)."""
+    std = sigma * sqrt(sum h_k^2), h the Butterworth impulse response (scipy).
+
+    On the homogeneous bundle with Table 1's linear branches the servo's 0 mm hold
+    (T' = 25 K above ambient) is far below As, so the load does not move at all; the
+    calibrated bundle's toe would start to transform there."""
     from scipy import signal
 
     from smabundle.sim.references import Reference
 
     rest = Reference("csv", "rest", 80.0, ((0.0, 0.0),))
-    r = simulate(PAPER, ObserverServo(paper_design), rest, seed=2)
+    r = simulate(HOMOGENEOUS, ObserverServo(paper_design), rest, seed=2)
     assert np.max(np.abs(r["position_m"])) < 1e-15  # 25 K above ambient holds, far below As
     sos = signal.butter(2, 25.0, fs=200.0, output="sos")
     impulse = signal.sosfilt(sos, np.r_[1.0, np.zeros(999)])
-    want = PAPER.sensors.position_noise_m * np.sqrt(np.sum(impulse**2))
+    want = HOMOGENEOUS.sensors.position_noise_m * np.sqrt(np.sum(impulse**2))
     assert np.std(r["position_measured_m"]) == pytest.approx(want, rel=0.05)
     assert np.mean(r["position_measured_m"]) == pytest.approx(0.0, abs=want / 10)  # tared
