@@ -51,9 +51,11 @@ def test_step_metrics_match_a_python_loop():
 
 
 def test_tuning_picks_smallest_admissible_itae():
-    out = tune_pid(PAPER, kp_grid=(10.0, 30.0), ki_grid=(100.0, 400.0))
+    out = tune_pid(PAPER, kp_grid=(100.0, 300.0), ki_grid=(400.0, 1347.0))
     adm = [s for s in out["grid"] if s["overshoot_pct"] <= 10 and abs(s["steady_state_error_pct"]) <= 2]
+    assert out["admissible"] == len(adm) == 3  # (100, 1347) overshoots 6 % but misses the 2 % sse
     assert out["best"]["itae"] == min(s["itae"] for s in adm)
+    assert (out["best"]["kp"], out["best"]["ki"]) == (300.0, 1347.0)  # the stored TUNED_PAPER_GAINS
 
 
 def test_targets_fail_on_missing_values():

@@ -44,11 +44,13 @@ class PIDGains:
 #: :func:`smabundle.experiments.tuning.tune_pid`: a 21 x 21 logarithmic grid,
 #: kp 1-300 V/mm, ki 1-3000 V/(mm s), kd = 0, keeping the smallest ITAE of the
 #: 10 s step (noise on) with overshoot <= 10 % and steady-state error <= 2 %.
-#: Found on 2026-12-13 with the homogeneous bundle (spread.groups = 1):
-#: kp = 30.64, ki = 405.4 -> ITAE 0.0999 mm s^2, overshoot 1.5 %, sse +0.06 %,
-#: rise 0.082 s. Re-run ``python -m smabundle.experiments.tuning`` after a
+#: Found on 2026-12-13 on the calibrated ``paper`` bundle (12 wire groups, shaped
+#: branches, see docs/reproduction.md): kp = 300, ki = 1347 -> ITAE 0.820 mm s^2,
+#: overshoot 0.36 %, sse +0.09 %, rise 0.439 s (68 of 441 grid points admissible;
+#: kp sits at the top of the grid: a stiffer PID is limited by the 30 V saturation,
+#: not by stability). Re-run ``python -m smabundle.experiments.tuning`` after a
 #: change of the plant model and update these numbers.
-TUNED_PAPER_GAINS = PIDGains(kp_V_per_mm=30.64, ki_V_per_mm_s=405.4, kd_V_s_per_mm=0.0)
+TUNED_PAPER_GAINS = PIDGains(kp_V_per_mm=300.0, ki_V_per_mm_s=1347.0, kd_V_s_per_mm=0.0)
 
 
 class PID:
