@@ -29,6 +29,9 @@ def test_square_spans():
     assert highs[0] == pytest.approx(5.0) and lows[0] == pytest.approx(7.5)  # 0.08 Hz, 1.5x
     assert lows[0] / highs[0] == pytest.approx(1.5)
     assert highs[0] + lows[0] == pytest.approx(1 / 0.08)
+    # contraction first: the 80 s are 6 whole periods and one whole 5 s contraction plateau
+    assert plateaus[0][:3] == pytest.approx((0.0, 5.0, 3.0))
+    assert len(plateaus) == 13 and plateaus[-1] == pytest.approx((75.0, 80.0, 3.0))
 
 
 def test_csv(tmp_path):

@@ -12,8 +12,10 @@ one per tick. Specifications (the CLI's ``--reference``):
     Square wave of ``F`` Hz (default 0.08) between 1 and 3 mm. Our reading of
     "the time span of relaxation is 1.5 times larger than that of contraction":
     each period spends 1/2.5 of its length at 3 mm (contraction, 5 s at 0.08 Hz)
-    and 1.5/2.5 at 1 mm (relaxation, 7.5 s), starting with a relaxation plateau
-    at 1 mm so that the bundle first reaches the lower position; 80 s by default.
+    and 1.5/2.5 at 1 mm (relaxation, 7.5 s), starting with a contraction
+    plateau at 3 mm; 80 s by default, which is then six whole periods and one
+    whole contraction plateau (starting at 1 mm instead would end the 80 s
+    inside a relaxation plateau, cut to 5 of its 7.5 s).
 ``csv:FILE``
     Two columns ``time_s, position_mm`` (a header line is allowed), times
     increasing from 0; held piecewise constant (zero-order hold) between rows,
@@ -114,8 +116,8 @@ def square(
     t = 0.0
     end = max(duration_s, horizon_s)
     while t < end:
-        segs.append((t, SQUARE_LOW_MM))
-        segs.append((t + relaxation, SQUARE_HIGH_MM))
+        segs.append((t, SQUARE_HIGH_MM))
+        segs.append((t + contraction, SQUARE_LOW_MM))
         t += period
     return Reference("square", spec or f"square:{frequency_Hz:g}", duration_s, tuple(segs))
 
