@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import checks
-from .riccati import check_unit_circle, check_weights, solve_checked
+from .riccati import checked_dare
 
 
 @dataclass(frozen=True, eq=False)
@@ -63,18 +63,7 @@ def dlqr(A, B, Q, R, S=None) -> LqrDesign:
     >>> round(float(d.K[0, 0]), 6)   # X = golden ratio, K = X / (X + 1)
     0.618034
     """
-    A = checks.square("A", A)
-    n = A.shape[0]
-    B = checks.as_matrix("B", B, rows=n, rows_of=f"(rows to match A, {n} x {n})")
-    m = B.shape[1]
-    Q = checks.as_matrix("Q", Q, rows=n, cols=n, rows_of=f"to match A ({n} x {n})")
-    R = checks.as_matrix("R", R, rows=m, cols=m, rows_of=f"to match the {m} columns of B")
-    S = np.zeros((n, m)) if S is None else checks.as_matrix(
-        "S", S, rows=n, cols=m, rows_of=f"to match B ({n} x {m})")
-    Q, R = check_weights(Q, R, S)
-    checks.check_stabilizable(A, B)
-    check_unit_circle(A, B, Q, R, S, what="dlqr")
-    sol = solve_checked(A, B, Q, R, S, what="dlqr")
+    sol = checked_dare(A, B, Q, R, S, what="dlqr")
     return LqrDesign(K=sol.K, X=sol.X, poles=sol.poles, residual=sol.residual)
 
 

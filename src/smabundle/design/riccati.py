@@ -178,6 +178,11 @@ def dare(A, B, Q, R, S=None) -> DareSolution:
     >>> bool(abs(sol.poles[0]) < 1)
     True
     """
+    return checked_dare(A, B, Q, R, S, what="dare")
+
+
+def checked_dare(A, B, Q, R, S=None, *, what: str) -> DareSolution:
+    """:func:`dare` with every input check, errors labelled ``what`` (e.g. ``"dlqr"``)."""
     A = checks.square("A", A)
     n = A.shape[0]
     B = checks.as_matrix("B", B, rows=n, rows_of=f"(rows to match A, {n} x {n})")
@@ -188,5 +193,5 @@ def dare(A, B, Q, R, S=None) -> DareSolution:
         "S", S, rows=n, cols=m, rows_of=f"to match B ({n} x {m})")
     Q, R = check_weights(Q, R, S)
     checks.check_stabilizable(A, B)
-    check_unit_circle(A, B, Q, R, S, what="dare")
-    return solve_checked(A, B, Q, R, S, what="dare")
+    check_unit_circle(A, B, Q, R, S, what=what)
+    return solve_checked(A, B, Q, R, S, what=what)
