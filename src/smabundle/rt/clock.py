@@ -102,4 +102,28 @@ def set_realtime_priority(priority: int) -> str:
         os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
     except OSError as exc:
         return f"normal (SCHED_FIFO {priority} refused: {exc.strerror})"
-    return f"SCHED_FIFO {priority}"
+    return f"SCHED_FIFO {priority}, {lock_memory()}"
+
+
+def lock_memory() -> str:
+    """``mlockall(MCL_CURRENT | MCL_FUTURE)``: keep every page of the process in RAM.
+
+    A page the kernel dropped (a file-backed page of a shared library, say) costs a major
+    page fault, milliseconds, when the loop touches it again. Returns a description for the
+    log; without the privilege the memory stays unlocked and the description says so.
+    """
+    import ctypes
+    import ctypes.util
+
+    name = ctypes.util.find_library("c")
+    if name is None:
+        return "memory not locked (no libc)"
+    libc = ctypes.CDLL(name, use_errno=True)
+    if not hasattr(libc, "mlockall"):
+        return "memory not locked (no mlockall)"
+    MCL_CURRENT, MCL_FUTURE = 1, 2
+    if libc.mlockall(MCL_CURRENT | MCL_FUTURE) != 0:
+        import os
+
+        return f"memory not locked ({os.strerror(ctypes.get_errno())})"
+    return "memory locked"
