@@ -25,8 +25,10 @@ def test_plain_python_is_the_compiled_loop():
     traces = bl.plain_python_run(bl.loop_args(PAPER, ctrl, "square", 0.05, 4))
     assert np.array_equal(traces, r.traces, equal_nan=True)
     # really plain Python: the pure copy of the loop calls no compiled function
-    f = bl.pure(engine.pb.bundle_substep)
-    assert type(f).__name__ == "function" and type(f.__globals__["group_step"]).__name__ == "function"
+    f = bl.pure(engine.pb.run_prepared)
+    assert type(f).__name__ == "function" and type(f.__globals__["_advance_row"]).__name__ == "function"
+    g = bl.pure(engine.pb.group_advance)
+    assert type(g.__globals__["thermal_core_shaped"]).__name__ == "function"
 
 
 def test_python_control_model_is_the_same_loop():

@@ -80,9 +80,16 @@ def test_errors():
         plan.run(0, 2)
 
 
-def test_engine_passes_every_group_step_parameter():
-    import inspect
-
-    from smabundle.plant import bundle as pb
-
-    assert tuple(inspect.signature(pb.group_step.py_func).parameters) == engine.GROUP_STEP_ARGS
+def test_batch_with_stress_shift_and_coulomb_equals_single_runs():
+    """The branches the benchmark plant leaves off (Clausius-Clapeyron shift, Coulomb friction,
+    shaped branches) are taken by the batch exactly as by the single run."""
+    base = apply_overrides(PAPER, {"wire": {"cc_slope_austenite_Pa_per_K": 7e6,
+                                            "cc_slope_martensite_Pa_per_K": 7e6},
+                                   "load": {"coulomb_friction_N": 2.0}})
+    configs = [apply_overrides(base, {"thermal": {"ambient_C": a}}) for a in (20.0, 28.0)]
+    ctrl = make_controller("lqr", configs[0])
+    traces = engine.plan_batch(configs, ctrl, "step:1", 1.5, seed=2).run()
+    for i, c in enumerate(configs):
+        single = simulate(c, ctrl, "step:1", 1.5, seed=2)
+        assert np.array_equal(single.traces, traces[i], equal_nan=True), f"sample {i}"
+    assert np.max(traces[:, :, 1]) > 0.2e-3

@@ -30,9 +30,10 @@ import numpy as np
 
 from ..errors import ParameterError
 from ..params import Config
-from .mechanics import load_step, wire_force_N
+from .mechanics import wire_force_N, youngs_modulus_Pa
 from .phase import branch_fraction, stress_shift_K
-from .thermal import latent_heat_J, thermal_step_shaped
+from .thermal import (latent_heat_J, segment_rates, thermal_coefficients, thermal_core,
+                      thermal_core_shaped)
 
 # ----------------------------------------------------------------- column indices
 #: per-group columns of ``PackedBundle.groups`` (one row per group, values per wire)
@@ -46,7 +47,13 @@ G_AF = 6  # austenite finish (C)
 G_MS = 7  # martensite start (C)
 G_MF = 8  # martensite finish (C)
 G_FRACTION0 = 9  # austenite fraction at rest at ambient
-N_GROUP_COLUMNS = 10
+G_RATE_H0 = 10  # heating branch: fraction per kelvin on the toe, the band, the tail (0: absent)
+G_RATE_H1 = 11  # (1 - toe_f - tail_f) / (Af - As); 1 / (Af - As) for the linear branch, Eq. (4)
+G_RATE_H2 = 12
+G_RATE_C0 = 13  # cooling branch, the same (Eq. 5)
+G_RATE_C1 = 14
+G_RATE_C2 = 15
+N_GROUP_COLUMNS = 16
 
 #: entries of ``PackedBundle.body`` (the load and the shared wire mechanics)
 B_MASS = 0  # payload (kg)
@@ -68,7 +75,24 @@ B_TOE_K = 15  # shaped branches (plant.phase.branch_knot): toe width below As / 
 B_TOE_FRACTION = 16  # fraction transformed across the toe
 B_TAIL_K = 17  # tail width above Af / Ms (K)
 B_TAIL_FRACTION = 18  # fraction transformed across the tail
-N_BODY = 19
+B_INV_LENGTH = 19  # 1 / L0 (1/m)
+B_INV_CC_AUSTENITE = 20  # 1 / Clausius-Clapeyron slope (K/Pa), 0 = no shift
+B_INV_CC_MARTENSITE = 21
+B_SHAPED = 22  # 1.0 if the branches have a toe or a tail, else 0.0
+N_BODY = 23
+
+#: per-group constants of one control period (a held voltage), filled by :func:`prepare_groups`
+#: from :func:`group_coefficients`: the substeps then have no division left
+K_Q = 0  # dt (Pe + G T_inf) (J)
+K_INV_CAP = 1  # 1 / (C_s + dt G) (K/J)
+K_INV_H0 = 2  # 1 / (cap + Q_L rate) of the three heating segments
+K_INV_H1 = 3
+K_INV_H2 = 4
+K_INV_C0 = 5  # ... and of the three cooling segments
+K_INV_C1 = 6
+K_INV_C2 = 7
+K_IMPULSE = 8  # dt n A (N s per Pa of wire stress, the group's wires together)
+N_COEFFICIENTS = 9
 
 #: entries of the output vector filled by :func:`bundle_outputs`
 O_DISPLACEMENT = 0  # m, upward positive
@@ -195,6 +219,14 @@ def pack(config: Config) -> PackedBundle:
     groups[:, G_MS] = w.martensite_start_C + dt
     groups[:, G_MF] = w.martensite_finish_C + dt
 
+    for i in range(G):
+        groups[i, G_RATE_H0:G_RATE_H2 + 1] = segment_rates(
+            groups[i, G_AS], groups[i, G_AF], w.branch_toe_width_K, w.branch_toe_fraction,
+            w.branch_tail_width_K, w.branch_tail_fraction)
+        groups[i, G_RATE_C0:G_RATE_C2 + 1] = segment_rates(
+            groups[i, G_MF], groups[i, G_MS], w.branch_toe_width_K, w.branch_toe_fraction,
+            w.branch_tail_width_K, w.branch_tail_fraction)
+
     load_N = config.load.mass_kg * config.load.gravity_m_per_s2
     rest_stress = load_N / (b.wire_count * w.cross_section_m2)  # homogeneous estimate
     shift_m = stress_shift_K(rest_stress, w.cc_slope_martensite_Pa_per_K)
@@ -228,6 +260,11 @@ def pack(config: Config) -> PackedBundle:
     body[B_TOE_FRACTION] = w.branch_toe_fraction
     body[B_TAIL_K] = w.branch_tail_width_K
     body[B_TAIL_FRACTION] = w.branch_tail_fraction
+    body[B_INV_LENGTH] = 1.0 / w.length_m
+    cca, ccm = w.cc_slope_austenite_Pa_per_K, w.cc_slope_martensite_Pa_per_K
+    body[B_INV_CC_AUSTENITE] = 1.0 / cca if cca > 0.0 else 0.0
+    body[B_INV_CC_MARTENSITE] = 1.0 / ccm if ccm > 0.0 else 0.0
+    body[B_SHAPED] = 1.0 if (w.branch_toe_width_K > 0.0 or w.branch_tail_width_K > 0.0) else 0.0
     return PackedBundle(groups=groups, body=body)
 
 
@@ -286,6 +323,123 @@ def bundle_current_A(voltage_V, groups, body):
 
 
 @numba.njit(cache=True)
+def elastic_stress_Pa(displacement_m, fraction, rest_strain, inv_length_per_m, max_strain,
+                      youngs_austenite_Pa, youngs_martensite_Pa):
+    """Wire stress ``E(xi) max(eps_e, 0)`` (Pa), Eq. (11)-(13), with ``1 / L0`` given.
+
+    ``eps_e = (eps0 - H (1 - xi)) - x / L0``: the part that does not depend on the
+    position first, so that the position enters through one multiplication and one
+    subtraction (the critical path of the substep).
+    """
+    eps_e = (rest_strain - max_strain * (1.0 - fraction)) - displacement_m * inv_length_per_m
+    if eps_e > 0.0:
+        return youngs_modulus_Pa(fraction, youngs_austenite_Pa, youngs_martensite_Pa) * eps_e
+    return 0.0
+
+
+@numba.njit(cache=True)
+def group_coefficients(wire_voltage_V, resistance_ohm, conductance_W_per_K, heat_capacity_J_per_K,
+                       latent_J, ambient_C, count, area_m2, rate_h0, rate_h1, rate_h2,
+                       rate_c0, rate_c1, rate_c2, dt_s):
+    """The constants of one wire group over a held voltage (entries ``K_*``), Eq. (2).
+
+    ``Pe = V_w^2 / R`` and the constants of the backward-Euler solve
+    (:func:`~smabundle.plant.thermal.thermal_coefficients`), and ``dt n A``, the
+    impulse of the group's ``n`` wires per unit of stress. Computed once per control
+    period by the hot loops; every division of the step is here.
+    """
+    power = wire_voltage_V * wire_voltage_V / resistance_ohm  # Eq. (2), Pe = V^2 / R
+    q, inv_cap, ih0, ih1, ih2, ic0, ic1, ic2 = thermal_coefficients(
+        power, conductance_W_per_K, heat_capacity_J_per_K, latent_J, ambient_C,
+        rate_h0, rate_h1, rate_h2, rate_c0, rate_c1, rate_c2, dt_s)
+    return q, inv_cap, ih0, ih1, ih2, ic0, ic1, ic2, dt_s * count * area_m2
+
+
+@numba.njit(cache=True)
+def group_advance(temperature_C, fraction, displacement_m, heat_capacity_J_per_K, latent_J,
+                  as_C, af_C, ms_C, mf_C, rate_h0, rate_h1, rate_h2, rate_c0, rate_c1, rate_c2,
+                  q_J, inv_cap, inv_h0, inv_h1, inv_h2, inv_c0, inv_c1, inv_c2, impulse_per_Pa,
+                  rest_strain, inv_length_per_m, max_strain, youngs_austenite_Pa,
+                  youngs_martensite_Pa, inv_cc_austenite, inv_cc_martensite, shaped,
+                  toe_K, toe_fraction, tail_K, tail_fraction):
+    """One physics step of one wire group from its per-period constants (no division).
+
+    The stress at the start of the step shifts the transformation temperatures
+    (Clausius-Clapeyron, ``sigma / C``; skipped when both slopes are off), the
+    thermal step advances temperature and fraction (Eq. 2, 4-5:
+    :func:`~smabundle.plant.thermal.thermal_core`, or
+    :func:`~smabundle.plant.thermal.thermal_core_shaped` when ``shaped``), and the
+    group's wires pull with the new fraction (Eq. 13, 30).
+
+    Returns
+    -------
+    (float, float, float)
+        New temperature (C), new austenite fraction, and ``dt`` times the tension of
+        the group's wires (N s).
+    """
+    if inv_cc_austenite != 0.0 or inv_cc_martensite != 0.0:
+        stress = elastic_stress_Pa(displacement_m, fraction, rest_strain, inv_length_per_m,
+                                   max_strain, youngs_austenite_Pa, youngs_martensite_Pa)
+        sa = stress * inv_cc_austenite
+        sm = stress * inv_cc_martensite
+        as_C = as_C + sa
+        af_C = af_C + sa
+        ms_C = ms_C + sm
+        mf_C = mf_C + sm
+    if shaped:
+        t_new, xi_new = thermal_core_shaped(
+            temperature_C, fraction, heat_capacity_J_per_K, q_J, inv_cap, latent_J,
+            as_C, af_C, ms_C, mf_C, toe_K, toe_fraction, tail_K, tail_fraction,
+            rate_h0, rate_h1, rate_h2, inv_h0, inv_h1, inv_h2,
+            rate_c0, rate_c1, rate_c2, inv_c0, inv_c1, inv_c2)
+    else:
+        t_new, xi_new = thermal_core(temperature_C, fraction, heat_capacity_J_per_K, q_J, inv_cap,
+                                     latent_J, as_C, af_C, ms_C, mf_C, rate_h1, inv_h1, rate_c1, inv_c1)
+    impulse = group_impulse(xi_new, displacement_m, impulse_per_Pa, rest_strain, inv_length_per_m,
+                            max_strain, youngs_austenite_Pa, youngs_martensite_Pa)
+    return t_new, xi_new, impulse
+
+
+@numba.njit(cache=True)
+def group_impulse(fraction, displacement_m, impulse_per_Pa, rest_strain, inv_length_per_m,
+                  max_strain, youngs_austenite_Pa, youngs_martensite_Pa):
+    """``dt`` times the tension of a group's wires (N s), Eq. (13), (30): ``dt n A E(xi) max(eps_e, 0)``."""
+    eps_e = (rest_strain - max_strain * (1.0 - fraction)) - displacement_m * inv_length_per_m
+    if eps_e > 0.0:  # tension only, Eq. (30)
+        return impulse_per_Pa * youngs_modulus_Pa(fraction, youngs_austenite_Pa,
+                                                  youngs_martensite_Pa) * eps_e  # Eq. (13)
+    return 0.0
+
+
+@numba.njit(cache=True)
+def load_update(displacement_m, momentum_free, inv_mass_damped, dt_inv_mass_damped, limit_N_s):
+    """The load's semi-implicit Euler step (Eq. 31) from ``m v0 + dt (F_t - m g)``.
+
+    :func:`~smabundle.plant.mechanics.load_step` with the constants of the step
+    hoisted: ``inv_mass_damped = 1 / (m + dt c)``, ``dt_inv_mass_damped = dt /
+    (m + dt c)``, ``limit_N_s = dt F_c``. The Coulomb friction as a clamp (the
+    load sticks while ``|free| <= limit``): ``free - clip(free, -limit, limit)``,
+    the same numbers as the three-way branch of ``load_step``, without a branch on
+    the sign of the velocity.
+
+    Returns
+    -------
+    (float, float)
+        New displacement (m) and velocity (m/s).
+    """
+    if limit_N_s > 0.0:
+        momentum_free = momentum_free - min(max(momentum_free, -limit_N_s), limit_N_s)
+    return displacement_m + dt_inv_mass_damped * momentum_free, inv_mass_damped * momentum_free
+
+
+@numba.njit(cache=True)
+def load_constants(body, dt_s):
+    """``(1 / (m + dt c), dt / (m + dt c), dt F_c, dt m g)`` of :func:`load_update` (Eq. 31)."""
+    inv = 1.0 / (body[B_MASS] + dt_s * body[B_DAMPING])
+    return inv, dt_s * inv, dt_s * body[B_COULOMB], dt_s * (body[B_MASS] * body[B_GRAVITY])
+
+
+@numba.njit(cache=True)
 def group_step(temperature_C, fraction, displacement_m, wire_voltage_V, resistance_ohm,
                conductance_W_per_K, heat_capacity_J_per_K, latent_J, as_C, af_C, ms_C, mf_C,
                ambient_C, cc_austenite_Pa_per_K, cc_martensite_Pa_per_K, rest_strain, length_m,
@@ -293,14 +447,14 @@ def group_step(temperature_C, fraction, displacement_m, wire_voltage_V, resistan
                toe_K, toe_fraction, tail_K, tail_fraction):
     """One physics step of one wire group at a fixed load position (scalars only).
 
-    The shared composition of the scalar physics for :func:`bundle_substep` and
-    for batch engines: the stress at the start of the step shifts the
-    transformation temperatures (Clausius-Clapeyron), the wire takes
-    ``V_w^2 / R`` (Eq. 2), :func:`~smabundle.plant.thermal.thermal_step` advances
-    temperature and fraction (Eq. 2, 4-5), and the wire tension is evaluated
-    with the new fraction (Eq. 13). The last four, ``toe_K, toe_fraction, tail_K,
-    tail_fraction`` (``body[B_TOE_K]``, ``body[B_TOE_FRACTION]``, ``body[B_TAIL_K]``,
-    ``body[B_TAIL_FRACTION]``), shape the branches
+    The step of :func:`bundle_substep` for one group, from the raw parameters:
+    the constants (:func:`group_coefficients`, the reciprocals of ``pack``) are
+    computed here, then :func:`group_advance` (the same numbers as the bundle's
+    hot loops). The stress at the start of the step shifts the transformation
+    temperatures (Clausius-Clapeyron), the wire takes ``V_w^2 / R`` (Eq. 2), the
+    thermal step advances temperature and fraction (Eq. 2, 4-5), and the wire
+    tension is evaluated with the new fraction (Eq. 13). The last four, ``toe_K,
+    toe_fraction, tail_K, tail_fraction``, shape the branches
     (:func:`smabundle.plant.phase.branch_knot`); 0 is the paper's linear branches.
 
     Returns
@@ -308,19 +462,56 @@ def group_step(temperature_C, fraction, displacement_m, wire_voltage_V, resistan
     (float, float, float)
         New temperature (C), new austenite fraction, tension of one wire (N).
     """
-    stress = wire_force_N(displacement_m, fraction, rest_strain, length_m, max_strain, area_m2,
-                          youngs_austenite_Pa, youngs_martensite_Pa) / area_m2
-    sa = stress_shift_K(stress, cc_austenite_Pa_per_K)
-    sm = stress_shift_K(stress, cc_martensite_Pa_per_K)
-    power = wire_voltage_V * wire_voltage_V / resistance_ohm  # Eq. (2), Pe = V^2 / R
-    t_new, xi_new = thermal_step_shaped(
-        temperature_C, fraction, power, conductance_W_per_K, heat_capacity_J_per_K, latent_J,
-        ambient_C, as_C + sa, af_C + sa, ms_C + sm, mf_C + sm, dt_s,
-        toe_K, toe_fraction, tail_K, tail_fraction,
-    )
+    rh0, rh1, rh2 = segment_rates(as_C, af_C, toe_K, toe_fraction, tail_K, tail_fraction)
+    rc0, rc1, rc2 = segment_rates(mf_C, ms_C, toe_K, toe_fraction, tail_K, tail_fraction)
+    q, inv_cap, ih0, ih1, ih2, ic0, ic1, ic2, _ = group_coefficients(
+        wire_voltage_V, resistance_ohm, conductance_W_per_K, heat_capacity_J_per_K, latent_J,
+        ambient_C, 1.0, area_m2, rh0, rh1, rh2, rc0, rc1, rc2, dt_s)
+    icca = 1.0 / cc_austenite_Pa_per_K if cc_austenite_Pa_per_K > 0.0 else 0.0
+    iccm = 1.0 / cc_martensite_Pa_per_K if cc_martensite_Pa_per_K > 0.0 else 0.0
+    shaped = toe_K > 0.0 or tail_K > 0.0
+    t_new, xi_new, _ = group_advance(
+        temperature_C, fraction, displacement_m, heat_capacity_J_per_K, latent_J,
+        as_C, af_C, ms_C, mf_C, rh0, rh1, rh2, rc0, rc1, rc2,
+        q, inv_cap, ih0, ih1, ih2, ic0, ic1, ic2, 0.0,
+        rest_strain, 1.0 / length_m, max_strain, youngs_austenite_Pa, youngs_martensite_Pa,
+        icca, iccm, shaped, toe_K, toe_fraction, tail_K, tail_fraction)
     force = wire_force_N(displacement_m, xi_new, rest_strain, length_m, max_strain, area_m2,
                          youngs_austenite_Pa, youngs_martensite_Pa)  # Eq. (13)
     return t_new, xi_new, force
+
+
+@numba.njit(cache=True)
+def _group_coefficients_row(wire_voltage_V, groups, body, g, dt_s):
+    return group_coefficients(
+        wire_voltage_V, groups[g, G_RESISTANCE], groups[g, G_CONDUCTANCE], groups[g, G_HEAT_CAPACITY],
+        groups[g, G_LATENT], body[B_AMBIENT], groups[g, G_COUNT], body[B_AREA],
+        groups[g, G_RATE_H0], groups[g, G_RATE_H1], groups[g, G_RATE_H2],
+        groups[g, G_RATE_C0], groups[g, G_RATE_C1], groups[g, G_RATE_C2], dt_s)
+
+
+@numba.njit(cache=True)
+def prepare_groups(voltage_V, groups, body, dt_s, coefficients):
+    """Fill ``coefficients[g, K_*]`` for every group at bundle voltage ``voltage_V`` and step ``dt_s``."""
+    vw = voltage_V / body[B_SERIES]
+    for g in range(groups.shape[0]):
+        c = _group_coefficients_row(vw, groups, body, g, dt_s)
+        for j in range(N_COEFFICIENTS):
+            coefficients[g, j] = c[j]
+
+
+@numba.njit(cache=True)
+def _advance_row(t, xi, x, groups, body, g, c0, c1, c2, c3, c4, c5, c6, c7, c8):
+    return group_advance(
+        t, xi, x, groups[g, G_HEAT_CAPACITY], groups[g, G_LATENT],
+        groups[g, G_AS], groups[g, G_AF], groups[g, G_MS], groups[g, G_MF],
+        groups[g, G_RATE_H0], groups[g, G_RATE_H1], groups[g, G_RATE_H2],
+        groups[g, G_RATE_C0], groups[g, G_RATE_C1], groups[g, G_RATE_C2],
+        c0, c1, c2, c3, c4, c5, c6, c7, c8,
+        body[B_REST_STRAIN], body[B_INV_LENGTH], body[B_MAX_STRAIN], body[B_E_AUSTENITE],
+        body[B_E_MARTENSITE], body[B_INV_CC_AUSTENITE], body[B_INV_CC_MARTENSITE],
+        body[B_SHAPED] != 0.0, body[B_TOE_K], body[B_TOE_FRACTION], body[B_TAIL_K],
+        body[B_TAIL_FRACTION])
 
 
 @numba.njit(cache=True)
@@ -329,7 +520,9 @@ def bundle_substep(temperature_C, fraction, mech, voltage_V, groups, body, dt_s)
 
     Thermal and phase first (Eq. 2, 4-5; transformation temperatures shifted by
     the wire stress at the start of the step), then the load (Eq. 13, 30-31)
-    with the new fractions; see :func:`group_step`.
+    with the new fractions; see :func:`group_advance` and :func:`load_update`.
+    Bit for bit one step of :func:`run_substeps` (which computes the constants of
+    the step once for all its steps).
 
     Parameters
     ----------
@@ -345,34 +538,63 @@ def bundle_substep(temperature_C, fraction, mech, voltage_V, groups, body, dt_s)
         Physics step (s).
     """
     x = mech[M_POSITION]
+    inv_m, dt_inv_m, limit, dt_mg = load_constants(body, dt_s)
     vw = voltage_V / body[B_SERIES]
-    force = 0.0
+    free = body[B_MASS] * mech[M_VELOCITY] - dt_mg  # m v0 + dt (F_t - m g), Eq. (31)
     for g in range(groups.shape[0]):
-        t_new, xi_new, f_wire = group_step(
-            temperature_C[g], fraction[g], x, vw, groups[g, G_RESISTANCE],
-            groups[g, G_CONDUCTANCE], groups[g, G_HEAT_CAPACITY], groups[g, G_LATENT],
-            groups[g, G_AS], groups[g, G_AF], groups[g, G_MS], groups[g, G_MF],
-            body[B_AMBIENT], body[B_CC_AUSTENITE], body[B_CC_MARTENSITE], body[B_REST_STRAIN],
-            body[B_LENGTH], body[B_MAX_STRAIN], body[B_AREA], body[B_E_AUSTENITE],
-            body[B_E_MARTENSITE], dt_s, body[B_TOE_K], body[B_TOE_FRACTION], body[B_TAIL_K],
-            body[B_TAIL_FRACTION],
-        )
+        c0, c1, c2, c3, c4, c5, c6, c7, c8 = _group_coefficients_row(vw, groups, body, g, dt_s)
+        t_new, xi_new, impulse = _advance_row(temperature_C[g], fraction[g], x, groups, body, g,
+                                              c0, c1, c2, c3, c4, c5, c6, c7, c8)
         temperature_C[g] = t_new
         fraction[g] = xi_new
-        force += groups[g, G_COUNT] * f_wire  # Eq. (30)
-    x1, v1 = load_step(
-        x, mech[M_VELOCITY], force, body[B_MASS], body[B_GRAVITY], body[B_DAMPING],
-        body[B_COULOMB], dt_s,
-    )  # Eq. (31)
+        free += impulse  # Eq. (30)
+    x1, v1 = load_update(x, free, inv_m, dt_inv_m, limit)  # Eq. (31)
     mech[M_POSITION] = x1
     mech[M_VELOCITY] = v1
 
 
 @numba.njit(cache=True)
+def run_prepared(temperature_C, fraction, mech, groups, body, coefficients, dt_s, n):
+    """``n`` steps of :func:`bundle_substep` with the constants of :func:`prepare_groups`.
+
+    The hot loop: no division, the state in registers when there is one group.
+    """
+    G = groups.shape[0]
+    m = body[B_MASS]
+    inv_m, dt_inv_m, limit, dt_mg = load_constants(body, dt_s)
+    x = mech[M_POSITION]
+    v = mech[M_VELOCITY]
+    if G == 1:
+        c = coefficients
+        t = temperature_C[0]
+        xi = fraction[0]
+        for _ in range(n):
+            t, xi, impulse = _advance_row(t, xi, x, groups, body, 0, c[0, 0], c[0, 1], c[0, 2],
+                                          c[0, 3], c[0, 4], c[0, 5], c[0, 6], c[0, 7], c[0, 8])
+            x, v = load_update(x, (m * v - dt_mg) + impulse, inv_m, dt_inv_m, limit)
+        temperature_C[0] = t
+        fraction[0] = xi
+    else:
+        for _ in range(n):
+            free = m * v - dt_mg
+            for g in range(G):
+                c = coefficients[g]
+                t_new, xi_new, impulse = _advance_row(temperature_C[g], fraction[g], x, groups, body, g,
+                                                      c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7], c[8])
+                temperature_C[g] = t_new
+                fraction[g] = xi_new
+                free += impulse
+            x, v = load_update(x, free, inv_m, dt_inv_m, limit)
+    mech[M_POSITION] = x
+    mech[M_VELOCITY] = v
+
+
+@numba.njit(cache=True)
 def run_substeps(temperature_C, fraction, mech, voltage_V, groups, body, dt_s, n):
-    """``n`` calls of :func:`bundle_substep` at constant voltage."""
-    for _ in range(n):
-        bundle_substep(temperature_C, fraction, mech, voltage_V, groups, body, dt_s)
+    """``n`` calls of :func:`bundle_substep` at constant voltage (bit for bit; the constants once)."""
+    coefficients = np.empty((groups.shape[0], N_COEFFICIENTS))
+    prepare_groups(voltage_V, groups, body, dt_s, coefficients)
+    run_prepared(temperature_C, fraction, mech, groups, body, coefficients, dt_s, n)
 
 
 @numba.njit(cache=True)

@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import numba
 
-from .phase import branch_knot, branch_temperature_C
+from .phase import branch_knot
 
 
 @numba.njit(cache=True)
@@ -77,6 +77,85 @@ def convection_W(temperature_C: float, ambient_C: float, conductance_W_per_K: fl
 
 
 @numba.njit(cache=True)
+def thermal_coefficients(power_W, conductance_W_per_K, heat_capacity_J_per_K, latent_J, ambient_C,
+                         rate_toe_heat, rate_band_heat, rate_tail_heat,
+                         rate_toe_cool, rate_band_cool, rate_tail_cool, dt_s):
+    """The per-step constants of the backward-Euler solve at a held power (Eq. 2).
+
+    Everything :func:`thermal_core` and :func:`thermal_core_shaped` need that does
+    not depend on the state: they change only when the power or the step does, so a
+    caller holding the voltage over many steps computes them once (the hot loops of
+    :mod:`smabundle.plant.bundle` do so per control tick) and the step itself has no
+    division left.
+
+    Parameters
+    ----------
+    power_W, conductance_W_per_K, heat_capacity_J_per_K, latent_J, ambient_C
+        As for :func:`thermal_step`.
+    rate_toe_heat, rate_band_heat, rate_tail_heat, rate_toe_cool, rate_band_cool, rate_tail_cool
+        Fraction per kelvin on the three segments of each branch (toe, band, tail;
+        0 for an absent toe or tail): ``1 / (Af - As)`` and ``1 / (Ms - Mf)`` on
+        the band of the paper's linear branches.
+    dt_s : float
+        Step (s).
+
+    Returns
+    -------
+    tuple of 8 floats
+        ``q = dt (Pe + G T_inf)`` (J), ``1 / cap`` with ``cap = C_s + dt G`` (1/(J/K)),
+        and ``1 / (cap + Q_L rate)`` for the three heating then the three cooling
+        segments.
+    """
+    cap = heat_capacity_J_per_K + dt_s * conductance_W_per_K
+    q = dt_s * (power_W + conductance_W_per_K * ambient_C)
+    return (q, 1.0 / cap,
+            1.0 / (cap + latent_J * rate_toe_heat), 1.0 / (cap + latent_J * rate_band_heat),
+            1.0 / (cap + latent_J * rate_tail_heat),
+            1.0 / (cap + latent_J * rate_toe_cool), 1.0 / (cap + latent_J * rate_band_cool),
+            1.0 / (cap + latent_J * rate_tail_cool))
+
+
+@numba.njit(cache=True)
+def thermal_core(temperature_C, fraction, heat_capacity_J_per_K, q_J, inv_cap, latent_J,
+                 as_C, af_C, ms_C, mf_C, rate_heat, inv_heat, rate_cool, inv_cool):
+    """The exact step of :func:`thermal_step` from precomputed constants (linear branches).
+
+    ``q_J, inv_cap`` and ``inv_heat = 1 / (cap + Q_L rate_heat)``, ``inv_cool`` come
+    from :func:`thermal_coefficients`; ``rate_heat = 1 / (Af - As)`` and ``rate_cool
+    = 1 / (Ms - Mf)`` are the branch slopes of Eq. (4)-(5) (fraction per kelvin,
+    those of the unshifted temperatures: a stress shift moves a branch without
+    changing its slope). Multiplications only: the same solve as
+    :func:`thermal_step`, with the divisions hoisted.
+
+    Returns
+    -------
+    (float, float)
+        New temperature (C) and austenite fraction.
+    """
+    rhs = heat_capacity_J_per_K * temperature_C + q_J
+    # trial: the fraction stays put
+    t_trial = rhs * inv_cap
+    if fraction < 1.0:
+        t_heat = as_C + fraction * (af_C - as_C)  # Eq. (4) inverted
+        if t_trial > t_heat:
+            # heating branch: xi = (T - As)/(Af - As), Eq. (4)
+            t_new = (rhs + latent_J * fraction + latent_J * rate_heat * as_C) * inv_heat
+            if t_new < af_C:
+                return t_new, (t_new - as_C) * rate_heat
+            # transformation completes within the step
+            return (rhs - latent_J * (1.0 - fraction)) * inv_cap, 1.0
+    if fraction > 0.0:
+        t_cool = mf_C + fraction * (ms_C - mf_C)  # Eq. (5) inverted
+        if t_trial < t_cool:
+            # cooling branch: xi = (T - Mf)/(Ms - Mf), Eq. (5)
+            t_new = (rhs + latent_J * fraction + latent_J * rate_cool * mf_C) * inv_cool
+            if t_new > mf_C:
+                return t_new, (t_new - mf_C) * rate_cool
+            return (rhs + latent_J * fraction) * inv_cap, 0.0
+    return t_trial, fraction
+
+
+@numba.njit(cache=True)
 def thermal_step(temperature_C: float, fraction: float, power_W: float,
                  conductance_W_per_K: float, heat_capacity_J_per_K: float, latent_J: float,
                  ambient_C: float, as_C: float, af_C: float, ms_C: float, mf_C: float,
@@ -90,7 +169,8 @@ def thermal_step(temperature_C: float, fraction: float, power_W: float,
     where ``phase`` is the minor-loop rule of
     :func:`smabundle.plant.phase.fraction_update`: the fraction stays put while
     ``T1`` lies between the cooling branch and the heating branch through it,
-    and otherwise moves along the branch that was met.
+    and otherwise moves along the branch that was met. (The constants of the solve
+    by :func:`thermal_coefficients`, the solve by :func:`thermal_core`.)
 
     Parameters
     ----------
@@ -117,30 +197,104 @@ def thermal_step(temperature_C: float, fraction: float, power_W: float,
     (float, float)
         New temperature (C) and austenite fraction.
     """
-    cap = heat_capacity_J_per_K + dt_s * conductance_W_per_K
-    rhs = heat_capacity_J_per_K * temperature_C + dt_s * (power_W + conductance_W_per_K * ambient_C)
-    # trial: the fraction stays put
-    t_trial = rhs / cap
-    # the temperatures at which the branches pass through the current fraction
-    if fraction < 1.0:
-        t_heat = as_C + fraction * (af_C - as_C)  # Eq. (4) inverted
+    rate_heat = 1.0 / (af_C - as_C)
+    rate_cool = 1.0 / (ms_C - mf_C)
+    q, inv_cap, _, inv_heat, _, _, inv_cool, _ = thermal_coefficients(
+        power_W, conductance_W_per_K, heat_capacity_J_per_K, latent_J, ambient_C,
+        0.0, rate_heat, 0.0, 0.0, rate_cool, 0.0, dt_s)
+    return thermal_core(temperature_C, fraction, heat_capacity_J_per_K, q, inv_cap, latent_J,
+                        as_C, af_C, ms_C, mf_C, rate_heat, inv_heat, rate_cool, inv_cool)
+
+
+@numba.njit(cache=True)
+def segment_rates(low_C, high_C, toe_K, toe_fraction, tail_K, tail_fraction):
+    """Fraction per kelvin on the toe, band and tail of a shaped branch (0 where absent).
+
+    ``low_C, high_C`` are ``As, Af`` (heating) or ``Mf, Ms`` (cooling); see
+    :func:`smabundle.plant.phase.branch_knot`.
+    """
+    toe = toe_fraction / toe_K if toe_K > 0.0 and toe_fraction > 0.0 else 0.0
+    tail = tail_fraction / tail_K if tail_K > 0.0 and tail_fraction > 0.0 else 0.0
+    return toe, (1.0 - tail_fraction - toe_fraction) / (high_C - low_C), tail
+
+
+@numba.njit(cache=True)
+def _pick(k, a0, a1, a2):
+    if k == 0:
+        return a0
+    if k == 1:
+        return a1
+    return a2
+
+
+@numba.njit(cache=True)
+def _branch_inverse_C(fraction, low_C, high_C, toe_K, toe_fraction, tail_K, tail_fraction,
+                      rate0, rate1, rate2):
+    """Lowest temperature at which a shaped branch reaches ``fraction`` (C), from the segment rates.
+
+    :func:`smabundle.plant.phase.branch_temperature_C` with ``(t1 - t0) / (x1 - x0)``
+    replaced by ``1 / rate``; never above the last knot.
+    """
+    t0, x0 = branch_knot(0, low_C, high_C, toe_K, toe_fraction, tail_K, tail_fraction)
+    if fraction <= 0.0:
+        return t0
+    for k in range(1, 4):
+        t1, x1 = branch_knot(k, low_C, high_C, toe_K, toe_fraction, tail_K, tail_fraction)
+        if fraction <= x1 and x1 > x0:
+            t = t0 + (fraction - x0) / _pick(k - 1, rate0, rate1, rate2)
+            return t if t < t1 else t1
+        t0, x0 = t1, x1
+    return t0
+
+
+@numba.njit(cache=True)
+def thermal_core_shaped(temperature_C, fraction, heat_capacity_J_per_K, q_J, inv_cap, latent_J,
+                        as_C, af_C, ms_C, mf_C, toe_K, toe_fraction, tail_K, tail_fraction,
+                        rate_h0, rate_h1, rate_h2, inv_h0, inv_h1, inv_h2,
+                        rate_c0, rate_c1, rate_c2, inv_c0, inv_c1, inv_c2):
+    """The exact step of :func:`thermal_step_shaped` from precomputed constants.
+
+    Rates (fraction per kelvin) of the toe, band and tail segments from
+    :func:`segment_rates`, ``q_J, inv_cap`` and the segment inverses
+    ``1 / (cap + Q_L rate)`` from :func:`thermal_coefficients`. Two cheap exits are
+    taken before the branch temperature through the fraction is looked up: no heating
+    is possible at or below the first heating knot (``As - toe``), no cooling at or above
+    the last cooling knot (``Ms + tail``); the result is the same as without them.
+    """
+    rhs = heat_capacity_J_per_K * temperature_C + q_J
+    t_trial = rhs * inv_cap
+    if fraction < 1.0 and t_trial > as_C - toe_K:
+        t_heat = _branch_inverse_C(fraction, as_C, af_C, toe_K, toe_fraction, tail_K, tail_fraction,
+                                   rate_h0, rate_h1, rate_h2)
         if t_trial > t_heat:
-            # heating branch: xi = (T - As)/(Af - As), Eq. (4)
-            slope = latent_J / (af_C - as_C)
-            t_new = (rhs + latent_J * fraction + slope * as_C) / (cap + slope)
-            if t_new < af_C:
-                return t_new, (t_new - as_C) / (af_C - as_C)
-            # transformation completes within the step
-            return (rhs - latent_J * (1.0 - fraction)) / cap, 1.0
-    if fraction > 0.0:
-        t_cool = mf_C + fraction * (ms_C - mf_C)  # Eq. (5) inverted
+            # walk up the heating branch from the segment holding the current fraction
+            ta, xa = branch_knot(0, as_C, af_C, toe_K, toe_fraction, tail_K, tail_fraction)
+            for k in range(1, 4):
+                tb, xb = branch_knot(k, as_C, af_C, toe_K, toe_fraction, tail_K, tail_fraction)
+                if xb > fraction and xb > xa:
+                    rate = _pick(k - 1, rate_h0, rate_h1, rate_h2)
+                    t_new = (rhs - latent_J * (xa - fraction) + latent_J * rate * ta) * _pick(
+                        k - 1, inv_h0, inv_h1, inv_h2)
+                    if t_new < tb:
+                        return t_new, xa + (t_new - ta) * rate
+                ta, xa = tb, xb
+            return (rhs - latent_J * (1.0 - fraction)) * inv_cap, 1.0
+    if fraction > 0.0 and t_trial < ms_C + tail_K:
+        t_cool = _branch_inverse_C(fraction, mf_C, ms_C, toe_K, toe_fraction, tail_K, tail_fraction,
+                                   rate_c0, rate_c1, rate_c2)
         if t_trial < t_cool:
-            # cooling branch: xi = (T - Mf)/(Ms - Mf), Eq. (5)
-            slope = latent_J / (ms_C - mf_C)
-            t_new = (rhs + latent_J * fraction + slope * mf_C) / (cap + slope)
-            if t_new > mf_C:
-                return t_new, (t_new - mf_C) / (ms_C - mf_C)
-            return (rhs + latent_J * fraction) / cap, 0.0
+            # the cooling branch through the fraction: walk down from the last knot
+            tb, xb = branch_knot(3, mf_C, ms_C, toe_K, toe_fraction, tail_K, tail_fraction)
+            for k in range(2, -1, -1):
+                ta, xa = branch_knot(k, mf_C, ms_C, toe_K, toe_fraction, tail_K, tail_fraction)
+                if xa < fraction and xb > xa:
+                    rate = _pick(k, rate_c0, rate_c1, rate_c2)
+                    t_new = (rhs - latent_J * (xa - fraction) + latent_J * rate * ta) * _pick(
+                        k, inv_c0, inv_c1, inv_c2)
+                    if t_new > ta:
+                        return t_new, xa + (t_new - ta) * rate
+                tb, xb = ta, xa
+            return (rhs + latent_J * fraction) * inv_cap, 0.0
     return t_trial, fraction
 
 
@@ -160,39 +314,17 @@ def thermal_step_shaped(temperature_C, fraction, power_W, conductance_W_per_K,
     fraction frozen, then, if the branch through the current fraction is
     crossed, segment by segment along that branch (the map is linear on every
     segment and increasing in ``T1``), so the energy books close to rounding.
+    (Constants by :func:`segment_rates` and :func:`thermal_coefficients`, the solve
+    by :func:`thermal_core_shaped`.)
     """
     if toe_K <= 0.0 and tail_K <= 0.0:
         return thermal_step(temperature_C, fraction, power_W, conductance_W_per_K,
                             heat_capacity_J_per_K, latent_J, ambient_C, as_C, af_C, ms_C, mf_C, dt_s)
-    cap = heat_capacity_J_per_K + dt_s * conductance_W_per_K
-    rhs = heat_capacity_J_per_K * temperature_C + dt_s * (power_W + conductance_W_per_K * ambient_C)
-    t_trial = rhs / cap
-    if fraction < 1.0:
-        t_heat = branch_temperature_C(fraction, as_C, af_C, toe_K, toe_fraction, tail_K, tail_fraction)
-        if t_trial > t_heat:
-            # walk up the heating branch from the segment holding the current fraction
-            ta, xa = branch_knot(0, as_C, af_C, toe_K, toe_fraction, tail_K, tail_fraction)
-            for k in range(1, 4):
-                tb, xb = branch_knot(k, as_C, af_C, toe_K, toe_fraction, tail_K, tail_fraction)
-                if xb > fraction and xb > xa:
-                    slope = latent_J * (xb - xa) / (tb - ta)
-                    t_new = (rhs - latent_J * (xa - fraction) + slope * ta) / (cap + slope)
-                    if t_new < tb:
-                        return t_new, xa + (t_new - ta) * (xb - xa) / (tb - ta)
-                ta, xa = tb, xb
-            return (rhs - latent_J * (1.0 - fraction)) / cap, 1.0
-    if fraction > 0.0:
-        t_cool = branch_temperature_C(fraction, mf_C, ms_C, toe_K, toe_fraction, tail_K, tail_fraction)
-        # the cooling branch through the fraction: the highest temperature with that fraction
-        tb, xb = branch_knot(3, mf_C, ms_C, toe_K, toe_fraction, tail_K, tail_fraction)
-        if t_trial < t_cool:
-            for k in range(2, -1, -1):
-                ta, xa = branch_knot(k, mf_C, ms_C, toe_K, toe_fraction, tail_K, tail_fraction)
-                if xa < fraction and xb > xa:
-                    slope = latent_J * (xb - xa) / (tb - ta)
-                    t_new = (rhs - latent_J * (xa - fraction) + slope * ta) / (cap + slope)
-                    if t_new > ta:
-                        return t_new, xa + (t_new - ta) * (xb - xa) / (tb - ta)
-                tb, xb = ta, xa
-            return (rhs + latent_J * fraction) / cap, 0.0
-    return t_trial, fraction
+    rh0, rh1, rh2 = segment_rates(as_C, af_C, toe_K, toe_fraction, tail_K, tail_fraction)
+    rc0, rc1, rc2 = segment_rates(mf_C, ms_C, toe_K, toe_fraction, tail_K, tail_fraction)
+    q, inv_cap, ih0, ih1, ih2, ic0, ic1, ic2 = thermal_coefficients(
+        power_W, conductance_W_per_K, heat_capacity_J_per_K, latent_J, ambient_C,
+        rh0, rh1, rh2, rc0, rc1, rc2, dt_s)
+    return thermal_core_shaped(temperature_C, fraction, heat_capacity_J_per_K, q, inv_cap, latent_J,
+                               as_C, af_C, ms_C, mf_C, toe_K, toe_fraction, tail_K, tail_fraction,
+                               rh0, rh1, rh2, ih0, ih1, ih2, rc0, rc1, rc2, ic0, ic1, ic2)

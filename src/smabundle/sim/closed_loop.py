@@ -8,7 +8,10 @@ Per control tick ``k`` (period ``Ts = 1 / sim.control_rate_Hz``):
 3. the controller kernel on the filtered displacement and the reference
    (:func:`smabundle.control.kernels.controller_step`), giving a bundle voltage;
 4. the amplifier (supply limits), then ``sim.substeps`` physics substeps of the
-   plant at that voltage (:func:`smabundle.plant.bundle.bundle_substep`).
+   plant at that voltage (:func:`smabundle.plant.bundle.bundle_substep`; the
+   constants of the held voltage computed once per tick by
+   :func:`~smabundle.plant.bundle.prepare_groups`, the substeps by
+   :func:`~smabundle.plant.bundle.run_prepared`).
 
 Everything the kernel touches is a float64 array (plant parameters and state,
 sensor and amplifier parameters, filter states, controller parameters and
@@ -161,6 +164,7 @@ def run_closed_loop(
     ck.controller_reset(kind, cparams, cstate)
     voltage = 0.0
     ts = dt_s * substeps
+    coefficients = np.empty((groups.shape[0], pb.N_COEFFICIENTS))
     for k in range(n):
         _plant_outputs(plant_kind, groups, body, temperature, fraction, mech, lin, lin_state, voltage, pout)
         if k == 0:  # filters start in the steady state of the first noise-free readings
@@ -170,8 +174,10 @@ def run_closed_loop(
 
         if plant_kind == PLANT_NONLINEAR:
             row[_T_POWER] = pb.bundle_power_W(voltage, groups, body)
-            for _ in range(substeps):
-                pb.bundle_substep(temperature, fraction, mech, voltage, groups, body, dt_s)
+            # the constants of the held voltage once, then the substeps (bit for bit
+            # ``substeps`` calls of bundle_substep)
+            pb.prepare_groups(voltage, groups, body, dt_s, coefficients)
+            pb.run_prepared(temperature, fraction, mech, groups, body, coefficients, dt_s, substeps)
         else:
             command = voltage / lin[LP_GAIN]
             row[_T_POWER] = voltage * voltage / lin[LP_RESISTANCE]

@@ -2,22 +2,25 @@
 
 The engine runs the loop of :mod:`smabundle.sim.closed_loop` for ``N`` plant
 configurations (samples) in one compiled call, from the same compiled physics:
-per physics substep it calls :func:`smabundle.plant.bundle.group_step` (the
-plant's own scalar composition of one wire group's step) and
-:func:`smabundle.plant.mechanics.load_step` (Eq. 31) for every sample, and per
-control tick :func:`smabundle.plant.bundle.bundle_outputs` and
+per control tick and sample it calls :func:`smabundle.plant.bundle.bundle_outputs`,
 :func:`smabundle.sim.closed_loop.control_tick` (sensor chain, filters,
 controller kernel, amplifier: the very function the single run calls; the filters
-started by :func:`~smabundle.sim.closed_loop.filters_start` at the first tick), in the
-same order as the single run, so every sample is bit-identical to
-:func:`smabundle.sim.closed_loop.simulate` of that sample's configuration
-(``tests/test_engine.py``).
+started by :func:`~smabundle.sim.closed_loop.filters_start` at the first tick) and
+:func:`smabundle.plant.bundle.group_coefficients` (the constants of the held
+voltage: every division of the physics step); per physics substep
+:func:`smabundle.plant.bundle.group_advance` and
+:func:`smabundle.plant.bundle.load_update` (Eq. 31) for every sample, in the
+same order as the single run (:func:`smabundle.plant.bundle.run_prepared`), so
+every sample is bit-identical to :func:`smabundle.sim.closed_loop.simulate` of
+that sample's configuration (``tests/test_engine.py``).
 
 Layout: the samples are cut into blocks of at most :data:`BLOCK` samples; a
 block is one contiguous slab with the sample index innermost (``state[g, s]``,
 ``groups[g, column, s]``), so the substep loop over the samples of a block has
-no dependency between iterations and the CPU overlaps the samples' serial
-chains of divisions. Blocks run in parallel on all cores (``numba.prange``;
+no dependency between iterations; for the paper's linear branches without a
+stress shift (every sample of the block) the substep has no division and no
+branch LLVM cannot if-convert, and the loop over the samples vectorizes.
+Blocks run in parallel on all cores (``numba.prange``;
 ``numba.set_num_threads`` to limit them).
 
 What is shared by every sample and what is not:
@@ -45,7 +48,7 @@ from ..control.factory import make_controller
 from ..errors import ParameterError
 from ..params import Config
 from ..plant import bundle as pb
-from ..plant.mechanics import load_step
+from ..plant.thermal import thermal_core
 from . import sensors as sn
 from .closed_loop import control_tick, draw_noise, filters_start
 from .filters import butterworth_sos, steady_state_zi
@@ -69,30 +72,76 @@ METRIC_COLUMNS = (
 )
 
 
-#: the parameters of :func:`smabundle.plant.bundle.group_step`, in the order
-#: :func:`block_substeps` passes them (checked against the plant's signature in the tests,
-#: so that a new physics parameter cannot be silently left at its default here)
-GROUP_STEP_ARGS = (
-    "temperature_C", "fraction", "displacement_m", "wire_voltage_V", "resistance_ohm",
-    "conductance_W_per_K", "heat_capacity_J_per_K", "latent_J", "as_C", "af_C", "ms_C", "mf_C",
-    "ambient_C", "cc_austenite_Pa_per_K", "cc_martensite_Pa_per_K", "rest_strain", "length_m",
-    "max_strain", "area_m2", "youngs_austenite_Pa", "youngs_martensite_Pa", "dt_s",
-    "toe_K", "toe_fraction", "tail_K", "tail_fraction",
-)
-
-
 # ------------------------------------------------------------------- kernels
 
 
 @numba.njit(cache=True)
-def block_substeps(temperature, fraction, position, velocity, force, wire_voltage, groups, body, dt_s, substeps):
+def block_prepare(wire_voltage, groups, body, dt_s, coefficients):
+    """The constants of the held voltage for every group and sample of a block (``K_*``).
+
+    :func:`smabundle.plant.bundle.prepare_groups` with the sample index innermost:
+    ``coefficients[g, K_*, s]`` from :func:`~smabundle.plant.bundle.group_coefficients`.
+    """
+    G = groups.shape[0]
+    B = groups.shape[2]
+    for g in range(G):
+        for s in range(B):
+            c = pb.group_coefficients(
+                wire_voltage[s], groups[g, pb.G_RESISTANCE, s], groups[g, pb.G_CONDUCTANCE, s],
+                groups[g, pb.G_HEAT_CAPACITY, s], groups[g, pb.G_LATENT, s], body[pb.B_AMBIENT, s],
+                groups[g, pb.G_COUNT, s], body[pb.B_AREA, s],
+                groups[g, pb.G_RATE_H0, s], groups[g, pb.G_RATE_H1, s], groups[g, pb.G_RATE_H2, s],
+                groups[g, pb.G_RATE_C0, s], groups[g, pb.G_RATE_C1, s], groups[g, pb.G_RATE_C2, s], dt_s)
+            for j in range(pb.N_COEFFICIENTS):
+                coefficients[g, j, s] = c[j]
+
+
+@numba.njit(cache=True)
+def _advance(temperature, fraction, position, groups, body, coefficients, g, s):
+    return pb.group_advance(
+        temperature[g, s], fraction[g, s], position[s], groups[g, pb.G_HEAT_CAPACITY, s],
+        groups[g, pb.G_LATENT, s], groups[g, pb.G_AS, s], groups[g, pb.G_AF, s],
+        groups[g, pb.G_MS, s], groups[g, pb.G_MF, s],
+        groups[g, pb.G_RATE_H0, s], groups[g, pb.G_RATE_H1, s], groups[g, pb.G_RATE_H2, s],
+        groups[g, pb.G_RATE_C0, s], groups[g, pb.G_RATE_C1, s], groups[g, pb.G_RATE_C2, s],
+        coefficients[g, pb.K_Q, s], coefficients[g, pb.K_INV_CAP, s],
+        coefficients[g, pb.K_INV_H0, s], coefficients[g, pb.K_INV_H1, s], coefficients[g, pb.K_INV_H2, s],
+        coefficients[g, pb.K_INV_C0, s], coefficients[g, pb.K_INV_C1, s], coefficients[g, pb.K_INV_C2, s],
+        coefficients[g, pb.K_IMPULSE, s],
+        body[pb.B_REST_STRAIN, s], body[pb.B_INV_LENGTH, s], body[pb.B_MAX_STRAIN, s],
+        body[pb.B_E_AUSTENITE, s], body[pb.B_E_MARTENSITE, s], body[pb.B_INV_CC_AUSTENITE, s],
+        body[pb.B_INV_CC_MARTENSITE, s], body[pb.B_SHAPED, s] != 0.0, body[pb.B_TOE_K, s],
+        body[pb.B_TOE_FRACTION, s], body[pb.B_TAIL_K, s], body[pb.B_TAIL_FRACTION, s])
+
+
+@numba.njit(cache=True)
+def _advance_linear(temperature, fraction, position, groups, body, coefficients, g, s):
+    """:func:`_advance` for a sample with the linear branches and no stress shift: the same
+    numbers (``group_advance`` takes exactly this path), written without the branches that are
+    off, so that the loop over the samples vectorizes."""
+    t_new, xi_new = thermal_core(
+        temperature[g, s], fraction[g, s], groups[g, pb.G_HEAT_CAPACITY, s],
+        coefficients[g, pb.K_Q, s], coefficients[g, pb.K_INV_CAP, s], groups[g, pb.G_LATENT, s],
+        groups[g, pb.G_AS, s], groups[g, pb.G_AF, s], groups[g, pb.G_MS, s], groups[g, pb.G_MF, s],
+        groups[g, pb.G_RATE_H1, s], coefficients[g, pb.K_INV_H1, s],
+        groups[g, pb.G_RATE_C1, s], coefficients[g, pb.K_INV_C1, s])
+    impulse = pb.group_impulse(
+        xi_new, position[s], coefficients[g, pb.K_IMPULSE, s], body[pb.B_REST_STRAIN, s],
+        body[pb.B_INV_LENGTH, s], body[pb.B_MAX_STRAIN, s], body[pb.B_E_AUSTENITE, s],
+        body[pb.B_E_MARTENSITE, s])
+    return t_new, xi_new, impulse
+
+
+@numba.njit(cache=True)
+def block_substeps(temperature, fraction, position, velocity, free, coefficients, load, groups, body,
+                   substeps, linear):
     """``substeps`` physics steps of every sample of one block, in place.
 
-    The composition of :func:`smabundle.plant.bundle.bundle_substep` with the
-    sample index innermost: per substep and group, :func:`~smabundle.plant.bundle.group_step`
-    for every sample (same arguments, same order), the wire forces summed per
-    sample over the groups in order (Eq. 30), then :func:`~smabundle.plant.mechanics.load_step`
-    (Eq. 31) for every sample.
+    The composition of :func:`smabundle.plant.bundle.run_prepared` with the sample
+    index innermost: per substep and group, :func:`~smabundle.plant.bundle.group_advance`
+    for every sample (same arguments, same order), the impulses summed per sample over
+    the groups in order (Eq. 30), then :func:`~smabundle.plant.bundle.load_update`
+    (Eq. 31) for every sample. With one group the three loops are one.
 
     Parameters
     ----------
@@ -100,42 +149,58 @@ def block_substeps(temperature, fraction, position, velocity, force, wire_voltag
         Per-group wire temperature (C) and austenite fraction; updated.
     position, velocity : ndarray, shape (B,)
         Load displacement (m) and velocity (m/s) per sample; updated.
-    force : ndarray, shape (B,)
-        Scratch: total wire tension (N).
-    wire_voltage : ndarray, shape (B,)
-        Voltage across one wire during the steps, ``V / wires_in_series`` (V).
+    free : ndarray, shape (B,)
+        Scratch: ``m v0 + dt (F_t - m g)`` (N s).
+    coefficients : ndarray, shape (G, N_COEFFICIENTS, B)
+        From :func:`block_prepare`.
+    load : ndarray, shape (4, B)
+        :func:`~smabundle.plant.bundle.load_constants` per sample.
     groups : ndarray, shape (G, N_GROUP_COLUMNS, B)
     body : ndarray, shape (N_BODY, B)
-    dt_s : float
-        Physics step (s).
     substeps : int
+    linear : bool
+        Every sample of the block has the linear branches and no stress shift
+        (:func:`_advance_linear`, the loops vectorize).
     """
     G = temperature.shape[0]
     B = temperature.shape[1]
+    inv_m = load[0]
+    dt_inv_m = load[1]
+    limit = load[2]
+    dt_mg = load[3]
+    mass = body[pb.B_MASS]
+    if G == 1 and linear:
+        for _ in range(substeps):
+            for s in range(B):
+                t_new, xi_new, impulse = _advance_linear(temperature, fraction, position, groups, body,
+                                                         coefficients, 0, s)
+                temperature[0, s] = t_new
+                fraction[0, s] = xi_new
+                x1, v1 = pb.load_update(position[s], (mass[s] * velocity[s] - dt_mg[s]) + impulse,
+                                        inv_m[s], dt_inv_m[s], limit[s])
+                position[s] = x1
+                velocity[s] = v1
+        return
     for _ in range(substeps):
         for s in range(B):
-            force[s] = 0.0
+            free[s] = mass[s] * velocity[s] - dt_mg[s]
         for g in range(G):
-            for s in range(B):
-                t_new, xi_new, f_wire = pb.group_step(
-                    temperature[g, s], fraction[g, s], position[s], wire_voltage[s],
-                    groups[g, pb.G_RESISTANCE, s], groups[g, pb.G_CONDUCTANCE, s],
-                    groups[g, pb.G_HEAT_CAPACITY, s], groups[g, pb.G_LATENT, s],
-                    groups[g, pb.G_AS, s], groups[g, pb.G_AF, s], groups[g, pb.G_MS, s],
-                    groups[g, pb.G_MF, s], body[pb.B_AMBIENT, s], body[pb.B_CC_AUSTENITE, s],
-                    body[pb.B_CC_MARTENSITE, s], body[pb.B_REST_STRAIN, s], body[pb.B_LENGTH, s],
-                    body[pb.B_MAX_STRAIN, s], body[pb.B_AREA, s], body[pb.B_E_AUSTENITE, s],
-                    body[pb.B_E_MARTENSITE, s], dt_s, body[pb.B_TOE_K, s], body[pb.B_TOE_FRACTION, s],
-                    body[pb.B_TAIL_K, s], body[pb.B_TAIL_FRACTION, s],
-                )
-                temperature[g, s] = t_new
-                fraction[g, s] = xi_new
-                force[s] += groups[g, pb.G_COUNT, s] * f_wire  # Eq. (30)
+            if linear:
+                for s in range(B):
+                    t_new, xi_new, impulse = _advance_linear(temperature, fraction, position, groups, body,
+                                                             coefficients, g, s)
+                    temperature[g, s] = t_new
+                    fraction[g, s] = xi_new
+                    free[s] += impulse  # Eq. (30)
+            else:
+                for s in range(B):
+                    t_new, xi_new, impulse = _advance(temperature, fraction, position, groups, body,
+                                                      coefficients, g, s)
+                    temperature[g, s] = t_new
+                    fraction[g, s] = xi_new
+                    free[s] += impulse  # Eq. (30)
         for s in range(B):
-            x1, v1 = load_step(
-                position[s], velocity[s], force[s], body[pb.B_MASS, s],
-                body[pb.B_GRAVITY, s], body[pb.B_DAMPING, s], body[pb.B_COULOMB, s], dt_s,
-            )  # Eq. (31)
+            x1, v1 = pb.load_update(position[s], free[s], inv_m[s], dt_inv_m[s], limit[s])  # Eq. (31)
             position[s] = x1
             velocity[s] = v1
 
@@ -176,6 +241,16 @@ def run_block(groups, body, groups_rows, body_rows, amp, temperature, fraction, 
     n = reference_m.shape[0]
     B = temperature.shape[1]
     G = temperature.shape[0]
+    coefficients = np.zeros((G, pb.N_COEFFICIENTS, B))
+    load = np.zeros((4, B))
+    linear = True
+    for s in range(B):
+        lc = pb.load_constants(body[:, s], dt_s)
+        for j in range(4):
+            load[j, s] = lc[j]
+        if (body[pb.B_SHAPED, s] != 0.0 or body[pb.B_INV_CC_AUSTENITE, s] != 0.0
+                or body[pb.B_INV_CC_MARTENSITE, s] != 0.0):
+            linear = False
     pout = np.zeros(pb.N_OUTPUTS)
     meas = np.zeros(6)
     t1 = np.zeros(G)
@@ -212,7 +287,9 @@ def run_block(groups, body, groups_rows, body_rows, amp, temperature, fraction, 
                 j = slots[c]
                 if j >= 0:
                     row[j] = values[c]
-        block_substeps(temperature, fraction, position, velocity, force, wire_voltage, groups, body, dt_s, substeps)
+        block_prepare(wire_voltage, groups, body, dt_s, coefficients)
+        block_substeps(temperature, fraction, position, velocity, force, coefficients, load, groups, body,
+                       substeps, linear)
 
 
 @numba.njit(cache=True, parallel=True)
