@@ -338,6 +338,18 @@ def elastic_stress_Pa(displacement_m, fraction, rest_strain, inv_length_per_m, m
 
 
 @numba.njit(cache=True)
+def shifted_temperatures_C(displacement_m, fraction, as_C, af_C, ms_C, mf_C, rest_strain,
+                           inv_length_per_m, max_strain, youngs_austenite_Pa, youngs_martensite_Pa,
+                           inv_cc_austenite, inv_cc_martensite):
+    """``As, Af, Ms, Mf`` shifted by the wire stress, ``T_x + sigma / C_x`` (C), Clausius-Clapeyron."""
+    stress = elastic_stress_Pa(displacement_m, fraction, rest_strain, inv_length_per_m,
+                               max_strain, youngs_austenite_Pa, youngs_martensite_Pa)
+    sa = stress * inv_cc_austenite
+    sm = stress * inv_cc_martensite
+    return as_C + sa, af_C + sa, ms_C + sm, mf_C + sm
+
+
+@numba.njit(cache=True)
 def group_coefficients(wire_voltage_V, resistance_ohm, conductance_W_per_K, heat_capacity_J_per_K,
                        latent_J, ambient_C, count, area_m2, rate_h0, rate_h1, rate_h2,
                        rate_c0, rate_c1, rate_c2, dt_s):
@@ -378,14 +390,9 @@ def group_advance(temperature_C, fraction, displacement_m, heat_capacity_J_per_K
         the group's wires (N s).
     """
     if inv_cc_austenite != 0.0 or inv_cc_martensite != 0.0:
-        stress = elastic_stress_Pa(displacement_m, fraction, rest_strain, inv_length_per_m,
-                                   max_strain, youngs_austenite_Pa, youngs_martensite_Pa)
-        sa = stress * inv_cc_austenite
-        sm = stress * inv_cc_martensite
-        as_C = as_C + sa
-        af_C = af_C + sa
-        ms_C = ms_C + sm
-        mf_C = mf_C + sm
+        as_C, af_C, ms_C, mf_C = shifted_temperatures_C(
+            displacement_m, fraction, as_C, af_C, ms_C, mf_C, rest_strain, inv_length_per_m, max_strain,
+            youngs_austenite_Pa, youngs_martensite_Pa, inv_cc_austenite, inv_cc_martensite)
     if shaped:
         t_new, xi_new = thermal_core_shaped(
             temperature_C, fraction, heat_capacity_J_per_K, q_J, inv_cap, latent_J,
@@ -502,16 +509,31 @@ def prepare_groups(voltage_V, groups, body, dt_s, coefficients):
 
 @numba.njit(cache=True)
 def _advance_row(t, xi, x, groups, body, g, c0, c1, c2, c3, c4, c5, c6, c7, c8):
-    return group_advance(
-        t, xi, x, groups[g, G_HEAT_CAPACITY], groups[g, G_LATENT],
-        groups[g, G_AS], groups[g, G_AF], groups[g, G_MS], groups[g, G_MF],
-        groups[g, G_RATE_H0], groups[g, G_RATE_H1], groups[g, G_RATE_H2],
-        groups[g, G_RATE_C0], groups[g, G_RATE_C1], groups[g, G_RATE_C2],
-        c0, c1, c2, c3, c4, c5, c6, c7, c8,
-        body[B_REST_STRAIN], body[B_INV_LENGTH], body[B_MAX_STRAIN], body[B_E_AUSTENITE],
-        body[B_E_MARTENSITE], body[B_INV_CC_AUSTENITE], body[B_INV_CC_MARTENSITE],
-        body[B_SHAPED] != 0.0, body[B_TOE_K], body[B_TOE_FRACTION], body[B_TAIL_K],
-        body[B_TAIL_FRACTION])
+    """:func:`group_advance` of group ``g`` of a packed bundle: the same composition, the
+    parameters read here (a call with few arguments, inlined)."""
+    as_C = groups[g, G_AS]
+    af_C = groups[g, G_AF]
+    ms_C = groups[g, G_MS]
+    mf_C = groups[g, G_MF]
+    icca = body[B_INV_CC_AUSTENITE]
+    iccm = body[B_INV_CC_MARTENSITE]
+    if icca != 0.0 or iccm != 0.0:
+        as_C, af_C, ms_C, mf_C = shifted_temperatures_C(
+            x, xi, as_C, af_C, ms_C, mf_C, body[B_REST_STRAIN], body[B_INV_LENGTH], body[B_MAX_STRAIN],
+            body[B_E_AUSTENITE], body[B_E_MARTENSITE], icca, iccm)
+    if body[B_SHAPED] != 0.0:
+        t_new, xi_new = thermal_core_shaped(
+            t, xi, groups[g, G_HEAT_CAPACITY], c0, c1, groups[g, G_LATENT], as_C, af_C, ms_C, mf_C,
+            body[B_TOE_K], body[B_TOE_FRACTION], body[B_TAIL_K], body[B_TAIL_FRACTION],
+            groups[g, G_RATE_H0], groups[g, G_RATE_H1], groups[g, G_RATE_H2], c2, c3, c4,
+            groups[g, G_RATE_C0], groups[g, G_RATE_C1], groups[g, G_RATE_C2], c5, c6, c7)
+    else:
+        t_new, xi_new = thermal_core(t, xi, groups[g, G_HEAT_CAPACITY], c0, c1, groups[g, G_LATENT],
+                                     as_C, af_C, ms_C, mf_C, groups[g, G_RATE_H1], c3,
+                                     groups[g, G_RATE_C1], c6)
+    impulse = group_impulse(xi_new, x, c8, body[B_REST_STRAIN], body[B_INV_LENGTH],
+                            body[B_MAX_STRAIN], body[B_E_AUSTENITE], body[B_E_MARTENSITE])
+    return t_new, xi_new, impulse
 
 
 @numba.njit(cache=True)
@@ -554,24 +576,51 @@ def bundle_substep(temperature_C, fraction, mech, voltage_V, groups, body, dt_s)
 
 
 @numba.njit(cache=True)
+def _advance_linear_row(t, xi, x, groups, body, g, q, inv_cap, inv_h1, inv_c1, impulse_per_Pa):
+    """:func:`_advance_row` of a bundle with the linear branches and no stress shift: the path
+    :func:`group_advance` takes then, without its switches (small enough to be inlined)."""
+    t_new, xi_new = thermal_core(t, xi, groups[g, G_HEAT_CAPACITY], q, inv_cap, groups[g, G_LATENT],
+                                 groups[g, G_AS], groups[g, G_AF], groups[g, G_MS], groups[g, G_MF],
+                                 groups[g, G_RATE_H1], inv_h1, groups[g, G_RATE_C1], inv_c1)
+    impulse = group_impulse(xi_new, x, impulse_per_Pa, body[B_REST_STRAIN], body[B_INV_LENGTH],
+                            body[B_MAX_STRAIN], body[B_E_AUSTENITE], body[B_E_MARTENSITE])
+    return t_new, xi_new, impulse
+
+
+@numba.njit(cache=True)
+def is_linear(body):
+    """True when the bundle has the paper's linear branches and no stress shift (the plain path)."""
+    return body[B_SHAPED] == 0.0 and body[B_INV_CC_AUSTENITE] == 0.0 and body[B_INV_CC_MARTENSITE] == 0.0
+
+
+@numba.njit(cache=True)
 def run_prepared(temperature_C, fraction, mech, groups, body, coefficients, dt_s, n):
     """``n`` steps of :func:`bundle_substep` with the constants of :func:`prepare_groups`.
 
-    The hot loop: no division, the state in registers when there is one group.
+    The hot loop: no division; with one group the state stays in registers, and the
+    linear-branch, unshifted bundle takes the plain path of :func:`group_advance`
+    (the same numbers, without its switches).
     """
     G = groups.shape[0]
     m = body[B_MASS]
     inv_m, dt_inv_m, limit, dt_mg = load_constants(body, dt_s)
     x = mech[M_POSITION]
     v = mech[M_VELOCITY]
+    linear = is_linear(body)
     if G == 1:
         c = coefficients
         t = temperature_C[0]
         xi = fraction[0]
-        for _ in range(n):
-            t, xi, impulse = _advance_row(t, xi, x, groups, body, 0, c[0, 0], c[0, 1], c[0, 2],
-                                          c[0, 3], c[0, 4], c[0, 5], c[0, 6], c[0, 7], c[0, 8])
-            x, v = load_update(x, (m * v - dt_mg) + impulse, inv_m, dt_inv_m, limit)
+        if linear:
+            q, inv_cap, inv_h1, inv_c1, imp = c[0, K_Q], c[0, K_INV_CAP], c[0, K_INV_H1], c[0, K_INV_C1], c[0, K_IMPULSE]
+            for _ in range(n):
+                t, xi, impulse = _advance_linear_row(t, xi, x, groups, body, 0, q, inv_cap, inv_h1, inv_c1, imp)
+                x, v = load_update(x, (m * v - dt_mg) + impulse, inv_m, dt_inv_m, limit)
+        else:
+            for _ in range(n):
+                t, xi, impulse = _advance_row(t, xi, x, groups, body, 0, c[0, 0], c[0, 1], c[0, 2],
+                                              c[0, 3], c[0, 4], c[0, 5], c[0, 6], c[0, 7], c[0, 8])
+                x, v = load_update(x, (m * v - dt_mg) + impulse, inv_m, dt_inv_m, limit)
         temperature_C[0] = t
         fraction[0] = xi
     else:
@@ -579,8 +628,13 @@ def run_prepared(temperature_C, fraction, mech, groups, body, coefficients, dt_s
             free = m * v - dt_mg
             for g in range(G):
                 c = coefficients[g]
-                t_new, xi_new, impulse = _advance_row(temperature_C[g], fraction[g], x, groups, body, g,
-                                                      c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7], c[8])
+                if linear:
+                    t_new, xi_new, impulse = _advance_linear_row(
+                        temperature_C[g], fraction[g], x, groups, body, g, c[K_Q], c[K_INV_CAP],
+                        c[K_INV_H1], c[K_INV_C1], c[K_IMPULSE])
+                else:
+                    t_new, xi_new, impulse = _advance_row(temperature_C[g], fraction[g], x, groups, body, g,
+                                                          c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7], c[8])
                 temperature_C[g] = t_new
                 fraction[g] = xi_new
                 free += impulse

@@ -228,26 +228,59 @@ def _pick(k, a0, a1, a2):
 
 
 @numba.njit(cache=True)
-def _branch_inverse_C(fraction, low_C, high_C, toe_K, toe_fraction, tail_K, tail_fraction,
-                      rate0, rate1, rate2):
-    """Lowest temperature at which a shaped branch reaches ``fraction`` (C), from the segment rates.
+def branch_fraction_rates(temperature_C, low_C, high_C, toe_K, toe_fraction, tail_K, tail_fraction,
+                          rate0, rate1, rate2):
+    """Fraction on a shaped branch at ``T`` from the segment rates (no division).
 
-    :func:`smabundle.plant.phase.branch_temperature_C` with ``(t1 - t0) / (x1 - x0)``
-    replaced by ``1 / rate``; never above the last knot.
+    :func:`smabundle.plant.phase.branch_fraction` with ``(x1 - x0) / (t1 - t0)``
+    replaced by the precomputed rate of the segment.
     """
-    t0, x0 = branch_knot(0, low_C, high_C, toe_K, toe_fraction, tail_K, tail_fraction)
-    if fraction <= 0.0:
-        return t0
-    for k in range(1, 4):
-        t1, x1 = branch_knot(k, low_C, high_C, toe_K, toe_fraction, tail_K, tail_fraction)
-        if fraction <= x1 and x1 > x0:
-            t = t0 + (fraction - x0) / _pick(k - 1, rate0, rate1, rate2)
-            return t if t < t1 else t1
-        t0, x0 = t1, x1
-    return t0
+    if temperature_C <= low_C - toe_K:
+        return 0.0
+    if temperature_C < low_C:
+        return (temperature_C - (low_C - toe_K)) * rate0
+    if temperature_C < high_C:
+        return toe_fraction + (temperature_C - low_C) * rate1
+    if temperature_C < high_C + tail_K:
+        return (1.0 - tail_fraction) + (temperature_C - high_C) * rate2
+    return 1.0
 
 
 @numba.njit(cache=True)
+def _walk_heating(rhs, fraction, inv_cap, latent_J, as_C, af_C, toe_K, toe_fraction, tail_K,
+                  tail_fraction, rate_h0, rate_h1, rate_h2, inv_h0, inv_h1, inv_h2):
+    """Up the heating branch from the segment holding ``fraction``: the exact solve per segment."""
+    ta, xa = branch_knot(0, as_C, af_C, toe_K, toe_fraction, tail_K, tail_fraction)
+    for k in range(1, 4):
+        tb, xb = branch_knot(k, as_C, af_C, toe_K, toe_fraction, tail_K, tail_fraction)
+        if xb > fraction and xb > xa:
+            rate = _pick(k - 1, rate_h0, rate_h1, rate_h2)
+            t_new = (rhs - latent_J * (xa - fraction) + latent_J * rate * ta) * _pick(
+                k - 1, inv_h0, inv_h1, inv_h2)
+            if t_new < tb:
+                return t_new, xa + (t_new - ta) * rate
+        ta, xa = tb, xb
+    return (rhs - latent_J * (1.0 - fraction)) * inv_cap, 1.0
+
+
+@numba.njit(cache=True)
+def _walk_cooling(rhs, fraction, inv_cap, latent_J, ms_C, mf_C, toe_K, toe_fraction, tail_K,
+                  tail_fraction, rate_c0, rate_c1, rate_c2, inv_c0, inv_c1, inv_c2):
+    """Down the cooling branch from the segment holding ``fraction``: the exact solve per segment."""
+    tb, xb = branch_knot(3, mf_C, ms_C, toe_K, toe_fraction, tail_K, tail_fraction)
+    for k in range(2, -1, -1):
+        ta, xa = branch_knot(k, mf_C, ms_C, toe_K, toe_fraction, tail_K, tail_fraction)
+        if xa < fraction and xb > xa:
+            rate = _pick(k, rate_c0, rate_c1, rate_c2)
+            t_new = (rhs - latent_J * (xa - fraction) + latent_J * rate * ta) * _pick(
+                k, inv_c0, inv_c1, inv_c2)
+            if t_new > ta:
+                return t_new, xa + (t_new - ta) * rate
+        tb, xb = ta, xa
+    return (rhs + latent_J * fraction) * inv_cap, 0.0
+
+
+@numba.njit(cache=True, inline="always")
 def thermal_core_shaped(temperature_C, fraction, heat_capacity_J_per_K, q_J, inv_cap, latent_J,
                         as_C, af_C, ms_C, mf_C, toe_K, toe_fraction, tail_K, tail_fraction,
                         rate_h0, rate_h1, rate_h2, inv_h0, inv_h1, inv_h2,
@@ -256,45 +289,28 @@ def thermal_core_shaped(temperature_C, fraction, heat_capacity_J_per_K, q_J, inv
 
     Rates (fraction per kelvin) of the toe, band and tail segments from
     :func:`segment_rates`, ``q_J, inv_cap`` and the segment inverses
-    ``1 / (cap + Q_L rate)`` from :func:`thermal_coefficients`. Two cheap exits are
-    taken before the branch temperature through the fraction is looked up: no heating
-    is possible at or below the first heating knot (``As - toe``), no cooling at or above
-    the last cooling knot (``Ms + tail``); the result is the same as without them.
+    ``1 / (cap + Q_L rate)`` from :func:`thermal_coefficients`. The trial
+    temperature (fraction frozen) meets the heating branch through the fraction
+    when the heating branch's fraction at the trial exceeds the current one, the
+    cooling branch when the cooling branch's fraction there is below it (the
+    minor-loop rule of :func:`smabundle.plant.phase.fraction_update_shaped`,
+    compared in fraction, so without inverting a branch); outside the windows
+    ``(As - toe, ...)`` and ``(..., Ms + tail)`` neither can happen and nothing is
+    looked up. Only then is a branch walked (:func:`_walk_heating`,
+    :func:`_walk_cooling`, kept out of line).
     """
     rhs = heat_capacity_J_per_K * temperature_C + q_J
     t_trial = rhs * inv_cap
     if fraction < 1.0 and t_trial > as_C - toe_K:
-        t_heat = _branch_inverse_C(fraction, as_C, af_C, toe_K, toe_fraction, tail_K, tail_fraction,
-                                   rate_h0, rate_h1, rate_h2)
-        if t_trial > t_heat:
-            # walk up the heating branch from the segment holding the current fraction
-            ta, xa = branch_knot(0, as_C, af_C, toe_K, toe_fraction, tail_K, tail_fraction)
-            for k in range(1, 4):
-                tb, xb = branch_knot(k, as_C, af_C, toe_K, toe_fraction, tail_K, tail_fraction)
-                if xb > fraction and xb > xa:
-                    rate = _pick(k - 1, rate_h0, rate_h1, rate_h2)
-                    t_new = (rhs - latent_J * (xa - fraction) + latent_J * rate * ta) * _pick(
-                        k - 1, inv_h0, inv_h1, inv_h2)
-                    if t_new < tb:
-                        return t_new, xa + (t_new - ta) * rate
-                ta, xa = tb, xb
-            return (rhs - latent_J * (1.0 - fraction)) * inv_cap, 1.0
+        if branch_fraction_rates(t_trial, as_C, af_C, toe_K, toe_fraction, tail_K, tail_fraction,
+                                 rate_h0, rate_h1, rate_h2) > fraction:
+            return _walk_heating(rhs, fraction, inv_cap, latent_J, as_C, af_C, toe_K, toe_fraction,
+                                 tail_K, tail_fraction, rate_h0, rate_h1, rate_h2, inv_h0, inv_h1, inv_h2)
     if fraction > 0.0 and t_trial < ms_C + tail_K:
-        t_cool = _branch_inverse_C(fraction, mf_C, ms_C, toe_K, toe_fraction, tail_K, tail_fraction,
-                                   rate_c0, rate_c1, rate_c2)
-        if t_trial < t_cool:
-            # the cooling branch through the fraction: walk down from the last knot
-            tb, xb = branch_knot(3, mf_C, ms_C, toe_K, toe_fraction, tail_K, tail_fraction)
-            for k in range(2, -1, -1):
-                ta, xa = branch_knot(k, mf_C, ms_C, toe_K, toe_fraction, tail_K, tail_fraction)
-                if xa < fraction and xb > xa:
-                    rate = _pick(k, rate_c0, rate_c1, rate_c2)
-                    t_new = (rhs - latent_J * (xa - fraction) + latent_J * rate * ta) * _pick(
-                        k, inv_c0, inv_c1, inv_c2)
-                    if t_new > ta:
-                        return t_new, xa + (t_new - ta) * rate
-                tb, xb = ta, xa
-            return (rhs + latent_J * fraction) * inv_cap, 0.0
+        if branch_fraction_rates(t_trial, mf_C, ms_C, toe_K, toe_fraction, tail_K, tail_fraction,
+                                 rate_c0, rate_c1, rate_c2) < fraction:
+            return _walk_cooling(rhs, fraction, inv_cap, latent_J, ms_C, mf_C, toe_K, toe_fraction,
+                                 tail_K, tail_fraction, rate_c0, rate_c1, rate_c2, inv_c0, inv_c1, inv_c2)
     return t_trial, fraction
 
 
