@@ -97,28 +97,21 @@ def block_prepare(wire_voltage, groups, body, dt_s, coefficients):
 
 
 @numba.njit(cache=True)
-def _advance(temperature, fraction, position, groups, body, coefficients, g, s):
-    return pb.group_advance(
-        temperature[g, s], fraction[g, s], position[s], groups[g, pb.G_HEAT_CAPACITY, s],
-        groups[g, pb.G_LATENT, s], groups[g, pb.G_AS, s], groups[g, pb.G_AF, s],
-        groups[g, pb.G_MS, s], groups[g, pb.G_MF, s],
-        groups[g, pb.G_RATE_H0, s], groups[g, pb.G_RATE_H1, s], groups[g, pb.G_RATE_H2, s],
-        groups[g, pb.G_RATE_C0, s], groups[g, pb.G_RATE_C1, s], groups[g, pb.G_RATE_C2, s],
-        coefficients[g, pb.K_Q, s], coefficients[g, pb.K_INV_CAP, s],
-        coefficients[g, pb.K_INV_H0, s], coefficients[g, pb.K_INV_H1, s], coefficients[g, pb.K_INV_H2, s],
-        coefficients[g, pb.K_INV_C0, s], coefficients[g, pb.K_INV_C1, s], coefficients[g, pb.K_INV_C2, s],
-        coefficients[g, pb.K_IMPULSE, s],
-        body[pb.B_REST_STRAIN, s], body[pb.B_INV_LENGTH, s], body[pb.B_MAX_STRAIN, s],
-        body[pb.B_E_AUSTENITE, s], body[pb.B_E_MARTENSITE, s], body[pb.B_INV_CC_AUSTENITE, s],
-        body[pb.B_INV_CC_MARTENSITE, s], body[pb.B_SHAPED, s] != 0.0, body[pb.B_TOE_K, s],
-        body[pb.B_TOE_FRACTION, s], body[pb.B_TAIL_K, s], body[pb.B_TAIL_FRACTION, s])
+def _advance(temperature, fraction, position, groups_rows, body_rows, coefficients, g, s):
+    """:func:`smabundle.plant.bundle._advance_row` of group ``g`` of sample ``s`` (the single
+    run's own function, on the sample's packed rows)."""
+    return pb._advance_row(
+        temperature[g, s], fraction[g, s], position[s], groups_rows[s], body_rows[s], g,
+        coefficients[g, 0, s], coefficients[g, 1, s], coefficients[g, 2, s], coefficients[g, 3, s],
+        coefficients[g, 4, s], coefficients[g, 5, s], coefficients[g, 6, s], coefficients[g, 7, s],
+        coefficients[g, 8, s])
 
 
 @numba.njit(cache=True)
 def _advance_linear(temperature, fraction, position, groups, body, coefficients, g, s):
     """:func:`_advance` for a sample with the linear branches and no stress shift: the same
-    numbers (``group_advance`` takes exactly this path), written without the branches that are
-    off, so that the loop over the samples vectorizes."""
+    numbers (the path of :func:`smabundle.plant.bundle._advance_linear_row`), without the
+    switches that are off, so that the loop over the samples vectorizes."""
     t_new, xi_new = thermal_core(
         temperature[g, s], fraction[g, s], groups[g, pb.G_HEAT_CAPACITY, s],
         coefficients[g, pb.K_Q, s], coefficients[g, pb.K_INV_CAP, s], groups[g, pb.G_LATENT, s],
@@ -134,7 +127,7 @@ def _advance_linear(temperature, fraction, position, groups, body, coefficients,
 
 @numba.njit(cache=True)
 def block_substeps(temperature, fraction, position, velocity, free, coefficients, load, groups, body,
-                   substeps, linear):
+                   groups_rows, body_rows, substeps, linear):
     """``substeps`` physics steps of every sample of one block, in place.
 
     The composition of :func:`smabundle.plant.bundle.run_prepared` with the sample
@@ -157,6 +150,8 @@ def block_substeps(temperature, fraction, position, velocity, free, coefficients
         :func:`~smabundle.plant.bundle.load_constants` per sample.
     groups : ndarray, shape (G, N_GROUP_COLUMNS, B)
     body : ndarray, shape (N_BODY, B)
+    groups_rows : ndarray, shape (B, G, N_GROUP_COLUMNS); body_rows : ndarray, shape (B, N_BODY)
+        The same, one :func:`~smabundle.plant.bundle.pack` array per sample (the general path).
     substeps : int
     linear : bool
         Every sample of the block has the linear branches and no stress shift
@@ -194,8 +189,8 @@ def block_substeps(temperature, fraction, position, velocity, free, coefficients
                     free[s] += impulse  # Eq. (30)
             else:
                 for s in range(B):
-                    t_new, xi_new, impulse = _advance(temperature, fraction, position, groups, body,
-                                                      coefficients, g, s)
+                    t_new, xi_new, impulse = _advance(temperature, fraction, position, groups_rows,
+                                                      body_rows, coefficients, g, s)
                     temperature[g, s] = t_new
                     fraction[g, s] = xi_new
                     free[s] += impulse  # Eq. (30)
@@ -289,7 +284,7 @@ def run_block(groups, body, groups_rows, body_rows, amp, temperature, fraction, 
                     row[j] = values[c]
         block_prepare(wire_voltage, groups, body, dt_s, coefficients)
         block_substeps(temperature, fraction, position, velocity, force, coefficients, load, groups, body,
-                       substeps, linear)
+                       groups_rows, body_rows, substeps, linear)
 
 
 @numba.njit(cache=True, parallel=True)
