@@ -20,15 +20,13 @@ def test_pid_staircase_metrics_consistent():
     assert "rise_time_s" not in mt
 
 
-def test_step_metrics_match_a_python_loop():
+def test_step_metrics_match_a_python_loop(paper_design):
     """The compiled loop on the linear design model against the runtime objects in a Python loop."""
     from smabundle.control import ObserverServo
     from smabundle.experiments import metrics as m
     from smabundle.sim.filters import ButterworthFilter
 
-    from conftest import published_design
-
-    d = published_design()
+    d = paper_design
     r = simulate(PAPER, ObserverServo(d), "step:1", plant="linear", noise=False)
     servo, filt = ObserverServo(d), ButterworthFilter.from_config(PAPER)
     Ad, Bd, Cd = 0.99916519, 0.010701227483, 0.9006
