@@ -17,6 +17,21 @@ holds one wire of every kind in the same proportion). A wire of group g takes
 by one physics step in place; the output functions are compiled too. The
 scalar physics are in :mod:`~smabundle.plant.thermal`,
 :mod:`~smabundle.plant.phase` and :mod:`~smabundle.plant.mechanics`.
+
+The hot path. Every division of a physics step is either a constant of the
+bundle (``1 / L0``, ``1 / C_x``, the branch slopes ``1 / (Af - As)``, ...: kept
+by :func:`pack`) or a constant of a held voltage and step (``V_w^2 / R``,
+``1 / (C_s + dt G)``, ``1 / (cap + Q_L rate)``, ``1 / (m + dt c)``:
+:func:`group_coefficients`, :func:`load_constants`). :func:`prepare_groups`
+computes the latter once per control period and :func:`run_prepared` runs the
+substeps with multiplications only (:func:`group_advance`, :func:`load_update`);
+:func:`bundle_substep` computes them for its one step, so that ``n`` calls of it
+and one :func:`run_substeps` of ``n`` steps are the same numbers, bit for bit
+(``tests/plant/test_plant_hot_path.py``). The bundle with the paper's linear
+branches and no stress shift takes the plain path of :func:`group_advance`
+without its switches (:func:`is_linear`), small enough for LLVM to inline and,
+in the batch engine, to vectorize across samples. The results are those of the
+divisions to rounding.
 """
 
 from __future__ import annotations

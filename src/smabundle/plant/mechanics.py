@@ -19,7 +19,8 @@ The linearised load-wire mode has ``omega^2 = k / m`` with
 The integrator step :func:`load_step` is semi-implicit (symplectic) Euler, with
 the viscous damping implicit and the Coulomb friction as a set-valued implicit
 term (stick when the friction can hold the load): stable for ``omega dt < 2``
-(at 10 kHz, ``omega dt`` ~ 0.02), first order.
+(at 10 kHz, ``omega dt`` ~ 0.02), first order. The bundle's hot loops run the
+same step with its constants hoisted (:func:`smabundle.plant.bundle.load_update`).
 """
 
 from __future__ import annotations
