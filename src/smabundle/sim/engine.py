@@ -2,25 +2,27 @@
 
 The engine runs the loop of :mod:`smabundle.sim.closed_loop` for ``N`` plant
 configurations (samples) in one compiled call, from the same compiled physics:
-per control tick and sample it calls :func:`smabundle.plant.bundle.bundle_outputs`,
-:func:`smabundle.sim.closed_loop.control_tick` (sensor chain, filters,
+per control tick and sample it calls :func:`smabundle.plant.bundle.bundle_outputs`
+and :func:`smabundle.sim.closed_loop.control_tick` (sensor chain, filters,
 controller kernel, amplifier: the very function the single run calls; the filters
-started by :func:`~smabundle.sim.closed_loop.filters_start` at the first tick) and
-:func:`smabundle.plant.bundle.group_coefficients` (the constants of the held
-voltage: every division of the physics step); per physics substep
-:func:`smabundle.plant.bundle.group_advance` and
-:func:`smabundle.plant.bundle.load_update` (Eq. 31) for every sample, in the
-same order as the single run (:func:`smabundle.plant.bundle.run_prepared`), so
-every sample is bit-identical to :func:`smabundle.sim.closed_loop.simulate` of
-that sample's configuration (``tests/test_engine.py``).
+started by :func:`~smabundle.sim.closed_loop.filters_start` at the first tick),
+then the substeps of the tick in the single run's order
+(:func:`smabundle.plant.bundle.prepare_groups` and
+:func:`smabundle.plant.bundle.run_prepared`), so every sample is bit-identical to
+:func:`smabundle.sim.closed_loop.simulate` of that sample's configuration
+(``tests/test_engine.py``).
 
 Layout: the samples are cut into blocks of at most :data:`BLOCK` samples; a
 block is one contiguous slab with the sample index innermost (``state[g, s]``,
-``groups[g, column, s]``), so the substep loop over the samples of a block has
-no dependency between iterations; for the paper's linear branches without a
-stress shift (every sample of the block) the substep has no division and no
-branch LLVM cannot if-convert, and the loop over the samples vectorizes.
-Blocks run in parallel on all cores (``numba.prange``;
+``groups[g, column, s]``). When every sample of a block has the paper's linear
+branches and no stress shift (:func:`smabundle.plant.bundle.is_linear`: the
+homogeneous bundle of the benchmarks), the substeps run sample-innermost
+(:func:`block_prepare`, :func:`block_substeps`: the plain path of
+:func:`~smabundle.plant.bundle.group_advance`, no division, no branch LLVM cannot
+if-convert), and the loop over the samples vectorizes. Otherwise (shaped
+branches, Clausius-Clapeyron) the branchy step does not vectorize, and each sample
+runs the single run's own :func:`~smabundle.plant.bundle.run_prepared` for the
+tick. Blocks run in parallel on all cores (``numba.prange``;
 ``numba.set_num_threads`` to limit them).
 
 What is shared by every sample and what is not:
@@ -97,21 +99,10 @@ def block_prepare(wire_voltage, groups, body, dt_s, coefficients):
 
 
 @numba.njit(cache=True)
-def _advance(temperature, fraction, position, groups_rows, body_rows, coefficients, g, s):
-    """:func:`smabundle.plant.bundle._advance_row` of group ``g`` of sample ``s`` (the single
-    run's own function, on the sample's packed rows)."""
-    return pb._advance_row(
-        temperature[g, s], fraction[g, s], position[s], groups_rows[s], body_rows[s], g,
-        coefficients[g, 0, s], coefficients[g, 1, s], coefficients[g, 2, s], coefficients[g, 3, s],
-        coefficients[g, 4, s], coefficients[g, 5, s], coefficients[g, 6, s], coefficients[g, 7, s],
-        coefficients[g, 8, s])
-
-
-@numba.njit(cache=True)
 def _advance_linear(temperature, fraction, position, groups, body, coefficients, g, s):
-    """:func:`_advance` for a sample with the linear branches and no stress shift: the same
-    numbers (the path of :func:`smabundle.plant.bundle._advance_linear_row`), without the
-    switches that are off, so that the loop over the samples vectorizes."""
+    """One group's step of sample ``s`` with the linear branches and no stress shift: the
+    numbers of :func:`smabundle.plant.bundle._advance_linear_row` (the single run's path), on
+    the sample-innermost slab, so that the loop over the samples vectorizes."""
     t_new, xi_new = thermal_core(
         temperature[g, s], fraction[g, s], groups[g, pb.G_HEAT_CAPACITY, s],
         coefficients[g, pb.K_Q, s], coefficients[g, pb.K_INV_CAP, s], groups[g, pb.G_LATENT, s],
@@ -127,14 +118,17 @@ def _advance_linear(temperature, fraction, position, groups, body, coefficients,
 
 @numba.njit(cache=True)
 def block_substeps(temperature, fraction, position, velocity, free, coefficients, load, groups, body,
-                   groups_rows, body_rows, substeps, linear):
-    """``substeps`` physics steps of every sample of one block, in place.
+                   substeps):
+    """``substeps`` physics steps of every sample of one block, in place (linear branches, no shift).
 
-    The composition of :func:`smabundle.plant.bundle.run_prepared` with the sample
-    index innermost: per substep and group, :func:`~smabundle.plant.bundle.group_advance`
-    for every sample (same arguments, same order), the impulses summed per sample over
-    the groups in order (Eq. 30), then :func:`~smabundle.plant.bundle.load_update`
-    (Eq. 31) for every sample. With one group the three loops are one.
+    :func:`smabundle.plant.bundle.run_prepared` with the sample index innermost, for
+    blocks whose every sample has the paper's linear branches and no stress shift
+    (:func:`smabundle.plant.bundle.is_linear`): per substep and group the plain path of
+    :func:`~smabundle.plant.bundle.group_advance` for every sample (same arguments, same
+    order), the impulses summed per sample over the groups in order (Eq. 30), then
+    :func:`~smabundle.plant.bundle.load_update` (Eq. 31) for every sample. No division,
+    no branch LLVM cannot if-convert: the loops over the samples vectorize. With one
+    group the three loops are one.
 
     Parameters
     ----------
@@ -150,12 +144,7 @@ def block_substeps(temperature, fraction, position, velocity, free, coefficients
         :func:`~smabundle.plant.bundle.load_constants` per sample.
     groups : ndarray, shape (G, N_GROUP_COLUMNS, B)
     body : ndarray, shape (N_BODY, B)
-    groups_rows : ndarray, shape (B, G, N_GROUP_COLUMNS); body_rows : ndarray, shape (B, N_BODY)
-        The same, one :func:`~smabundle.plant.bundle.pack` array per sample (the general path).
     substeps : int
-    linear : bool
-        Every sample of the block has the linear branches and no stress shift
-        (:func:`_advance_linear`, the loops vectorize).
     """
     G = temperature.shape[0]
     B = temperature.shape[1]
@@ -164,7 +153,7 @@ def block_substeps(temperature, fraction, position, velocity, free, coefficients
     limit = load[2]
     dt_mg = load[3]
     mass = body[pb.B_MASS]
-    if G == 1 and linear:
+    if G == 1:
         for _ in range(substeps):
             for s in range(B):
                 t_new, xi_new, impulse = _advance_linear(temperature, fraction, position, groups, body,
@@ -180,20 +169,12 @@ def block_substeps(temperature, fraction, position, velocity, free, coefficients
         for s in range(B):
             free[s] = mass[s] * velocity[s] - dt_mg[s]
         for g in range(G):
-            if linear:
-                for s in range(B):
-                    t_new, xi_new, impulse = _advance_linear(temperature, fraction, position, groups, body,
-                                                             coefficients, g, s)
-                    temperature[g, s] = t_new
-                    fraction[g, s] = xi_new
-                    free[s] += impulse  # Eq. (30)
-            else:
-                for s in range(B):
-                    t_new, xi_new, impulse = _advance(temperature, fraction, position, groups_rows,
-                                                      body_rows, coefficients, g, s)
-                    temperature[g, s] = t_new
-                    fraction[g, s] = xi_new
-                    free[s] += impulse  # Eq. (30)
+            for s in range(B):
+                t_new, xi_new, impulse = _advance_linear(temperature, fraction, position, groups, body,
+                                                         coefficients, g, s)
+                temperature[g, s] = t_new
+                fraction[g, s] = xi_new
+                free[s] += impulse  # Eq. (30)
         for s in range(B):
             x1, v1 = pb.load_update(position[s], free[s], inv_m[s], dt_inv_m[s], limit[s])  # Eq. (31)
             position[s] = x1
@@ -237,6 +218,7 @@ def run_block(groups, body, groups_rows, body_rows, amp, temperature, fraction, 
     B = temperature.shape[1]
     G = temperature.shape[0]
     coefficients = np.zeros((G, pb.N_COEFFICIENTS, B))
+    sample_coefficients = np.zeros((B, G, pb.N_COEFFICIENTS))
     load = np.zeros((4, B))
     linear = True
     for s in range(B):
@@ -282,9 +264,15 @@ def run_block(groups, body, groups_rows, body_rows, amp, temperature, fraction, 
                 j = slots[c]
                 if j >= 0:
                     row[j] = values[c]
-        block_prepare(wire_voltage, groups, body, dt_s, coefficients)
-        block_substeps(temperature, fraction, position, velocity, force, coefficients, load, groups, body,
-                       groups_rows, body_rows, substeps, linear)
+        if linear:  # sample-innermost, vectorized
+            block_prepare(wire_voltage, groups, body, dt_s, coefficients)
+            block_substeps(temperature, fraction, position, velocity, force, coefficients, load, groups,
+                           body, substeps)
+        else:  # shaped branches or a stress shift: sample by sample, the single run's very calls
+            for s in range(B):
+                pb.prepare_groups(voltage[s], groups_rows[s], body_rows[s], dt_s, sample_coefficients[s])
+                pb.run_prepared(temperature[:, s], fraction[:, s], mech[:, s], groups_rows[s], body_rows[s],
+                                sample_coefficients[s], dt_s, substeps)
 
 
 @numba.njit(cache=True, parallel=True)
