@@ -125,3 +125,15 @@ def test_report_of_a_run_log_gives_the_simulation_metrics(tmp_path):
     assert main(["report", str(tmp_path / "run.log"), "--out", str(tmp_path / "rep")]) == 0
     assert (tmp_path / "rep" / "staircase.png").stat().st_size > 10_000
     assert (tmp_path / "rep" / "metrics.json").exists()
+
+
+def test_serial_factory_scales_the_stale_allowance_with_the_rate():
+    from smabundle.rt.backends import _create_serial
+
+    def make(rate, **opts):
+        return _create_serial("/dev/null", BackendContext(PAPER, FakeClock(), rate, opts))
+
+    b = make(200.0)
+    assert (b.max_missed, b.timeout_s) == (3, pytest.approx(0.003))  # 15 ms, 60 % of 5 ms
+    assert make(1000.0).max_missed == 15
+    assert make(200.0, max_stale_s=0.05, timeout_s=0.001).max_missed == 10

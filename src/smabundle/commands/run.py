@@ -50,6 +50,10 @@ def build(args):
         if not args.timeout_ms > 0:
             raise ConfigError(f"--timeout-ms {args.timeout_ms!r} must be positive")
         options["timeout_s"] = args.timeout_ms * 1e-3
+    if args.max_stale_ms is not None:
+        if not args.max_stale_ms > 0:
+            raise ConfigError(f"--max-stale-ms {args.max_stale_ms!r} must be positive")
+        options["max_stale_s"] = args.max_stale_ms * 1e-3
     backend = make_backend(args.backend, BackendContext(config, clock, rate, options))
     limits = SafetyLimits.from_config(config, rate, stuck_s=args.stuck_s)
     return config, controller, ref, reference, duration, filters, clock, backend, limits
@@ -125,6 +129,9 @@ def register(subparsers) -> None:
                    help="position fed to the controller (default: the 25 Hz Butterworth-filtered one)")
     p.add_argument("--timeout-ms", type=float, metavar="MS",
                    help="serial: longest wait for a measurement each tick (default 60 %% of a period)")
+    p.add_argument("--max-stale-ms", type=float, metavar="MS",
+                   help="serial: no fresh measurement for this long is a timeout fault "
+                        "(default 15, at least 3 ticks)")
     p.add_argument("--poll", action="store_true",
                    help="serial: busy-poll for each reply instead of sleeping (less wake-up latency, "
                         "one core busy during the round trip)")

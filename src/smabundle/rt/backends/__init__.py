@@ -66,9 +66,11 @@ def _create_serial(arg, ctx: BackendContext) -> Backend:
     opts = ctx.options
     period = 1.0 / ctx.rate_hz
     timeout_s = opts.get("timeout_s") or 0.6 * period
-    # a timeout fault after 15 ms without a fresh measurement (at least 3 ticks): far shorter
-    # than the bundle's thermal time constant (about a second), longer than a scheduling hiccup
-    max_missed = max(3, math.ceil(0.015 * ctx.rate_hz - 1e-9))
+    # a timeout fault after 15 ms (--max-stale-ms) without a fresh measurement (at least 3
+    # ticks): far shorter than the bundle's thermal time constant (about a second), longer
+    # than a scheduling hiccup
+    max_stale_s = opts.get("max_stale_s") or 0.015
+    max_missed = max(3, math.ceil(max_stale_s * ctx.rate_hz - 1e-9))
     return SerialBackend(arg, baud=opts.get("baud", 115200), timeout_s=timeout_s, max_missed=max_missed,
                          poll=bool(opts.get("poll", False)))
 
