@@ -140,3 +140,11 @@ def test_estimate_is_logged(tmp_path):
     run = read_log(tmp_path / "r.log")
     np.testing.assert_allclose(run["estimate_m"], 2 * run["position_filt_m"], rtol=1e-8)
     assert not np.isnan(run["estimate_m"]).any()
+
+
+def test_an_overrun_at_the_end_counts_only_deadlines_of_the_run():
+    clock = FakeClock()
+    rig = FakeRig(clock, latency={97: 5.5 / 200})  # tick 97 runs 5.5 periods: 98 and 99 are missed
+    res = run_loop(rig, PController(), 0.001, clock=clock, rate_hz=200, duration_s=0.5)
+    assert res.ticks == 98 and res.timing.overruns == 2
+    assert res.ticks + res.timing.overruns == 100

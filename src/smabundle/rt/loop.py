@@ -345,8 +345,8 @@ def run_loop(
             executed += 1
             next_deadline = deadline + period_s
             over = 0
-            if t_end >= next_deadline:
-                over = int((t_end - next_deadline) // period_s) + 1
+            if t_end >= next_deadline and k + 1 < n_run:  # deadlines past the run's end are not missed
+                over = min(int((t_end - next_deadline) // period_s) + 1, n_run - k - 1)
             if append is not None:
                 append(
                     (
