@@ -106,9 +106,10 @@ def test_cli_signal_exit_codes(tmp_path, sig, code, kind):
     assert run.fault["kind"] == kind and run.end is not None
     np.testing.assert_array_equal(run["tick"], np.arange(run.ticks))
     assert run["command_V"][-1] == 0.0
-    # the fault tick came at most one period (plus scheduling slack on a shared machine) after the signal
+    # the fault tick came promptly after the signal (the exact "next tick" is checked on the fake
+    # clock in test_faults.py; here, normal scheduling on a shared machine gets generous slack)
     fault_wall = datetime.fromisoformat(run.fault["wall_time_utc"]).timestamp()
-    assert fault_wall - sent < 0.005 + 0.1
+    assert fault_wall - sent < 0.5
     if sig == signal.SIGINT:
         assert "interrupted" in err
     else:
