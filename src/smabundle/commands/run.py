@@ -65,8 +65,12 @@ def run(args) -> int:
     from ..rt.loop import run_loop
 
     config, controller, ref, reference, duration, filters, clock, backend, limits = build(args)
-    scheduling = set_realtime_priority(args.rt_priority)
     rate = config.sim.control_rate_Hz
+    scheduling = set_realtime_priority(args.rt_priority)
+    # default: 50 ms of overrun ticks in a row (10 at 200 Hz, 50 at 1 kHz), at least 3
+    max_overruns = max(3, int(round(0.05 * rate))) if args.max_overruns is None else args.max_overruns
+    if max_overruns < 0:
+        raise ConfigError(f"--max-overruns {max_overruns!r} must be >= 0")
     meta = {
         "command": " ".join(sys.argv),
         "controller": args.controller,
@@ -80,6 +84,7 @@ def run(args) -> int:
         "backend": args.backend,
         "limits": limits.__dict__,
         "flush_every": args.flush_every,
+        "max_consecutive_overruns": max_overruns,
         "scheduling": scheduling,
         "config": config.to_dict(),
     }
@@ -88,7 +93,7 @@ def run(args) -> int:
         result = run_loop(
             backend, controller, reference, clock=clock, rate_hz=rate, duration_s=duration, log=log,
             limits=limits, filters=filters, feedback=args.feedback,
-            max_consecutive_overruns=args.max_overruns,
+            max_consecutive_overruns=max_overruns,
         )
     finally:
         log.close()
@@ -135,8 +140,9 @@ def register(subparsers) -> None:
     p.add_argument("--poll", action="store_true",
                    help="serial: busy-poll for each reply instead of sleeping (less wake-up latency, "
                         "one core busy during the round trip)")
-    p.add_argument("--max-overruns", type=int, default=10, metavar="N",
-                   help="overrun ticks in a row that fault the run; 0: skip only (default 10)")
+    p.add_argument("--max-overruns", type=int, metavar="N",
+                   help="overrun ticks in a row that fault the run; 0: skip only "
+                        "(default: 50 ms worth, 10 at 200 Hz)")
     p.add_argument("--stuck-s", type=float, default=0.5, metavar="S",
                    help="identical raw readings for this long mean a stuck sensor; 0 disables (default 0.5)")
     p.add_argument("--flush-every", type=int, default=1, metavar="N",
