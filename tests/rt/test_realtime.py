@@ -91,7 +91,9 @@ def _rows(log):
 
 @pytest.mark.parametrize("sig, code, kind", [(signal.SIGINT, 130, "interrupt"), (signal.SIGTERM, 143, "terminate")])
 def test_cli_signal_exit_codes(tmp_path, sig, code, kind):
-    proc, log = _run_cli(tmp_path)
+    # overruns only skip here (a loaded CI machine must not turn this into an overrun fault):
+    # the test is about the signals; the overrun policy has its own tests on the fake clock
+    proc, log = _run_cli(tmp_path, "--max-overruns", "0")
     try:
         wait_for(lambda: _rows(log) > 40, 60, "the run to start")
         sent = time.time()
@@ -104,7 +106,8 @@ def test_cli_signal_exit_codes(tmp_path, sig, code, kind):
     assert proc.returncode == code, err
     run = read_log(log)
     assert run.fault["kind"] == kind and run.end is not None
-    np.testing.assert_array_equal(run["tick"], np.arange(run.ticks))
+    # every tick run is in the log, in order (an overrun skips a deadline: a gap in the numbers)
+    assert run["tick"][0] == 0 and np.all(np.diff(run["tick"]) >= 1)
     assert run["command_V"][-1] == 0.0
     # the fault tick came promptly after the signal (the exact "next tick" is checked on the fake
     # clock in test_faults.py; here, normal scheduling on a shared machine gets generous slack)
