@@ -192,7 +192,7 @@ def main(argv=None) -> int:
     ap.add_argument("--samples", type=int, default=1000)
     args = ap.parse_args(argv)
     try:
-        import control  # noqa: F401
+        import control  # noqa: F401  (availability check only)
         with_control = True
     except ImportError:
         with_control = False

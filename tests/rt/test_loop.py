@@ -1,6 +1,5 @@
 """The fixed-rate loop on the fake clock: deadlines, period error, overruns, clamp, timing report."""
 
-import math
 
 import numpy as np
 import pytest

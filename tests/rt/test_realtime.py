@@ -1,7 +1,6 @@
 """Against the wall clock: a short real-time run through `smabundle rig-sim` over a pty, and
 the exit codes of `smabundle run` on SIGINT/SIGTERM (0 V and a clean close)."""
 
-import os
 import signal
 import subprocess
 import sys

@@ -33,7 +33,6 @@ published figures.
 from __future__ import annotations
 
 import argparse
-import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Mapping

@@ -51,7 +51,6 @@ def result_metrics(result, gravity_m_per_s2: float = 9.81) -> dict:
     ref = result["reference_m"] * 1e3
     v = result["voltage_V"]
     plateaus = [tuple(p) for p in result.meta["plateaus"]]
-    end = float(result.meta["duration_s"])
     fmin, fmax = m.force_range_kg(result["force_measured_N"], gravity_m_per_s2)
     out: dict = {}
     if len(plateaus) == 1 and plateaus[0][2] != 0.0:

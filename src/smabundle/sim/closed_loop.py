@@ -206,6 +206,25 @@ def draw_noise(n: int, seed: int) -> np.ndarray:
     return np.random.default_rng([int(seed), 0xC105ED]).standard_normal((n, sn.N_CHANNELS))
 
 
+
+def resolve_run(config: Config, reference, duration_s, seed):
+    """The reference, the number of control ticks and the noise seed of one run.
+
+    ``reference`` is a spec string or a :class:`Reference`; ``duration_s=None`` takes the
+    reference's default; ``seed=None`` takes ``config.sensors.seed``. A duration that is not
+    a positive number of seconds, or shorter than two control periods, is refused.
+    """
+    ref = parse_reference(reference) if isinstance(reference, str) else reference
+    duration = ref.default_duration_s if duration_s is None else duration_s
+    if isinstance(duration, bool) or not isinstance(duration, (int, float)) or not math.isfinite(duration) or duration <= 0:
+        raise ParameterError(f"duration_s={duration_s!r} must be a positive number of seconds")
+    ts = config.sim.control_period_s
+    n = int(round(duration / ts))
+    if n < 2:
+        raise ParameterError(f"duration_s={duration!r} must cover at least two control periods of {ts:g} s")
+    return ref, n, (config.sensors.seed if seed is None else int(seed))
+
+
 def simulate(
     config: Config,
     controller="lqr",
@@ -245,15 +264,8 @@ def simulate(
     """
     if plant not in PLANTS:
         raise ParameterError(f"plant={plant!r} is not known; expected one of {', '.join(PLANTS)}")
-    ref = parse_reference(reference) if isinstance(reference, str) else reference
-    duration = ref.default_duration_s if duration_s is None else duration_s
-    if isinstance(duration, bool) or not isinstance(duration, (int, float)) or not math.isfinite(duration) or duration <= 0:
-        raise ParameterError(f"duration_s={duration_s!r} must be a positive number of seconds")
+    ref, n, seed = resolve_run(config, reference, duration_s, seed)
     ts = config.sim.control_period_s
-    n = int(round(duration / ts))
-    if n < 2:
-        raise ParameterError(f"duration_s={duration!r} must cover at least two control periods of {ts:g} s")
-    seed = config.sensors.seed if seed is None else int(seed)
 
     if isinstance(controller, str):
         ctrl = make_controller(controller, config, design=design)

@@ -52,9 +52,9 @@ from ..params import Config
 from ..plant import bundle as pb
 from ..plant.thermal import thermal_core
 from . import sensors as sn
-from .closed_loop import control_tick, draw_noise, filters_start
+from .closed_loop import control_tick, draw_noise, filters_start, resolve_run
 from .filters import butterworth_sos, steady_state_zi
-from .references import Reference, parse_reference
+from .references import Reference
 from .result import COL, COLUMNS, SimResult
 
 #: samples per block (sample-innermost slab)
@@ -462,15 +462,8 @@ def plan_batch(
     base = configs[0]
     for i, c in enumerate(configs[1:], start=1):
         _check_compatible(base, c, i)
-    ref = parse_reference(reference) if isinstance(reference, str) else reference
-    duration = ref.default_duration_s if duration_s is None else duration_s
-    if isinstance(duration, bool) or not isinstance(duration, (int, float)) or not math.isfinite(duration) or duration <= 0:
-        raise ParameterError(f"duration_s={duration_s!r} must be a positive number of seconds")
+    ref, n, seed = resolve_run(base, reference, duration_s, seed)
     ts = base.sim.control_period_s
-    n = int(round(duration / ts))
-    if n < 2:
-        raise ParameterError(f"duration_s={duration!r} must cover at least two control periods of {ts:g} s")
-    seed = base.sensors.seed if seed is None else int(seed)
     ctrl = _controller(controller, design_config if design_config is not None else base)
 
     S = len(configs)

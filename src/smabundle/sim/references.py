@@ -111,7 +111,6 @@ def square(
     """
     period = 1.0 / frequency_Hz
     contraction = period / (1.0 + SQUARE_RELAXATION_RATIO)
-    relaxation = period - contraction
     segs = []
     t = 0.0
     end = max(duration_s, horizon_s)
