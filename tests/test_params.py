@@ -41,6 +41,8 @@ def test_derived_quantities_closed_forms():
     mass = 6450 * 48 * area * 0.305
     assert d["heat_capacity_single_phase_J_per_K"] == pytest.approx(mass * 235, rel=1e-12)
     assert d["heat_capacity_transforming_J_per_K"] == pytest.approx(mass * 2695, rel=1e-12)
+    f = PAPER.spread.extra_heat_capacity_fraction
+    assert d["heat_capacity_extra_J_per_K"] == pytest.approx(f * mass * 235, rel=1e-12)
     assert d["stroke_full_mm"] == pytest.approx(0.305 * 0.05 * 1e3, rel=1e-12)
     # 30 V into ~11 ohm is below 8 sets x 400 mA = 3.2 A (Section 4)
     assert d["max_current_A"] < 3.2

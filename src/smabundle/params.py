@@ -442,6 +442,9 @@ class Config:
             "volume_total_m3": self.volume_total_m3,
             "heat_capacity_single_phase_J_per_K": self.heat_capacity_single_phase_J_per_K,
             "heat_capacity_transforming_J_per_K": self.heat_capacity_transforming_J_per_K,
+            # the calibrated effective extra capacity (docs/reproduction.md), its nominal value
+            "heat_capacity_extra_J_per_K": self.spread.extra_heat_capacity_fraction
+            * self.heat_capacity_single_phase_J_per_K,
             "heat_transfer_coefficient_W_per_m2K": self.thermal.heat_transfer_W_per_m2K,
             "ambient_C": self.thermal.ambient_C,
             "load_mass_kg": self.load.mass_kg,
