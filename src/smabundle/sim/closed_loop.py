@@ -225,6 +225,22 @@ def resolve_run(config: Config, reference, duration_s, seed):
     return ref, n, (config.sensors.seed if seed is None else int(seed))
 
 
+
+def run_meta(controller, ref: Reference, n: int, ts: float, seed: int, noise: bool, plant: str) -> dict:
+    """The ``SimResult.meta`` of a run of ``n`` ticks of ``ts`` s (without its configuration)."""
+    return {
+        "controller": getattr(controller, "name", type(controller).__name__),
+        "reference": ref.spec,
+        "reference_kind": ref.kind,
+        "plateaus": [list(p) for p in ref.plateaus(n * ts)],
+        "duration_s": n * ts,
+        "period_s": ts,
+        "seed": seed,
+        "noise": bool(noise),
+        "plant": plant,
+    }
+
+
 def simulate(
     config: Config,
     controller="lqr",
@@ -304,16 +320,6 @@ def simulate(
         amp, sp, sos, zi_unit, zi, int(ctrl.kind), cparams, cstate,
         ref_m, z, int(config.sim.substeps), float(config.sim.substep_s), traces,
     )
-    meta = {
-        "controller": getattr(ctrl, "name", type(ctrl).__name__),
-        "reference": ref.spec,
-        "reference_kind": ref.kind,
-        "plateaus": [list(p) for p in ref.plateaus(n * ts)],
-        "duration_s": n * ts,
-        "period_s": ts,
-        "seed": seed,
-        "noise": bool(noise),
-        "plant": plant,
-        "config": config.to_dict(),
-    }
+    meta = run_meta(ctrl, ref, n, ts, seed, noise, plant)
+    meta["config"] = config.to_dict()
     return SimResult(time_s=np.arange(n) * ts, traces=traces, meta=meta)

@@ -52,7 +52,7 @@ from ..params import Config
 from ..plant import bundle as pb
 from ..plant.thermal import thermal_core
 from . import sensors as sn
-from .closed_loop import control_tick, draw_noise, filters_start, resolve_run
+from .closed_loop import control_tick, draw_noise, filters_start, resolve_run, run_meta
 from .filters import butterworth_sos, steady_state_zi
 from .references import Reference
 from .result import COL, COLUMNS, SimResult
@@ -477,17 +477,7 @@ def plan_batch(
         body_rows[i] = p.body
         amp[i] = sn.amplifier_params(c)
     sos = butterworth_sos(base.sensors.filter_cutoff_Hz, base.sim.control_rate_Hz, base.sensors.filter_order)
-    meta = {
-        "controller": getattr(ctrl, "name", type(ctrl).__name__),
-        "reference": ref.spec,
-        "reference_kind": ref.kind,
-        "plateaus": [list(p) for p in ref.plateaus(n * ts)],
-        "duration_s": n * ts,
-        "period_s": ts,
-        "seed": seed,
-        "noise": bool(noise),
-        "plant": "nonlinear",
-    }
+    meta = run_meta(ctrl, ref, n, ts, seed, noise, "nonlinear")
     return BatchPlan(
         configs=configs, controller=ctrl, reference=ref, n_ticks=n, period_s=ts, seed=seed,
         noise=bool(noise), groups_rows=groups_rows, body_rows=body_rows, amp=amp,
