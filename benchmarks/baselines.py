@@ -155,14 +155,8 @@ def _np_substep(T, xi, pos, vel, vw, groups, body, dt):
     pos += dt * vel
 
 
-def _np_sos(sos, zi, x):  # zi (sections, 2, S)
-    y = x
-    for i in range(sos.shape[0]):
-        xi = y
-        y = sos[i, 0] * xi + zi[i, 0]
-        zi[i, 0] = sos[i, 1] * xi - sos[i, 4] * y + zi[i, 1]
-        zi[i, 1] = sos[i, 2] * xi - sos[i, 5] * y
-    return y
+# the compiled filter's own source, uncompiled: elementwise on zi of shape (sections, 2, S)
+_np_sos = filters.sos_step.py_func
 
 
 def _np_position(sp, d, z):
